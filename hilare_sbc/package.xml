@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hilare_sbc</name>
+  <version>0.1.0</version>
+  <description>SBC: sensor-based actions and plans of them (task potentials, SBCM) of Khatib's thesis, ch. 3-4.</description>
+  <maintainer email="hilare2@example.org">Hilare2 ROS 2 team</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>hilare</exec_depend>
+  <exec_depend>hilare_msgs</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""The demonstration module ``counter``: every framework feature on a trivial payload."""

@@ -1,0 +1,197 @@
+"""Client side of modules: execution and control requests, poster reads.
+
+Every call returns at once with rclpy futures, so the same API serves scripts, tests and
+other modules' callbacks without blocking an executor (GenoM's non-blocking
+``csClientRqstSend``/``ReplyRcv``). Scripts and tests wait with :func:`spin_until`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Optional
+
+from action_msgs.msg import GoalStatus
+from hilare_msgs.msg import Activity as ActivityMsg
+from hilare_msgs.srv import Abort
+from rclpy.action import ActionClient
+from rclpy.client import Client
+from rclpy.executors import Executor
+from rclpy.node import Node
+from rclpy.task import Future
+
+from hilare.genom.conversions import report_from_msg
+from hilare.genom.poster import PosterReader
+from hilare.genom.reports import Report, ReportCatalog
+
+
+@dataclass
+class FinalReply:
+    """The final reply of an execution request."""
+
+    status: int
+    result: Any
+    report: Report
+
+    @property
+    def ok(self) -> bool:
+        """True when the activity ended with the OK report."""
+        return self.status == GoalStatus.STATUS_SUCCEEDED and self.report.ok
+
+
+class ExecHandle:
+    """One execution request in flight.
+
+    Attributes:
+        intermediate: resolves with the ``hilare_msgs/Activity`` of the first feedback, sent
+            when the activity starts (after incompatible activities ended); with None when the
+            request ended without starting (refused, or interrupted while waiting).
+        final: resolves with a :class:`FinalReply`.
+        feedback: every feedback message received, oldest first.
+    """
+
+    def __init__(self, request: str, on_feedback: Optional[Callable[[Any], None]] = None) -> None:
+        self.request = request
+        self.intermediate: Future = Future()
+        self.final: Future = Future()
+        self.feedback: list[Any] = []
+        self.goal_handle: Any = None
+        self._on_feedback = on_feedback
+
+    @property
+    def activity_id(self) -> Optional[int]:
+        """The activity id, known from the first feedback on."""
+        return self.feedback[0].activity.id if self.feedback else None
+
+    def _feedback(self, message: Any) -> None:
+        feedback = message.feedback
+        self.feedback.append(feedback)
+        activity: ActivityMsg = feedback.activity
+        if not self.intermediate.done() and activity.state.state != activity.state.INIT:
+            self.intermediate.set_result(activity)
+        if self._on_feedback is not None:
+            self._on_feedback(feedback)
+
+    def _finish(self, reply: FinalReply) -> None:
+        if not self.intermediate.done():
+            self.intermediate.set_result(None)
+        if not self.final.done():
+            self.final.set_result(reply)
+
+    def cancel(self) -> Future:
+        """Ask the module to interrupt the activity (action cancel)."""
+        if self.goal_handle is None:
+            raise RuntimeError(f"{self.request}: the goal was not accepted yet")
+        return self.goal_handle.cancel_goal_async()  # type: ignore[no-any-return]
+
+
+class ModuleClient:
+    """Requests to one module ``name``, from any node."""
+
+    def __init__(self, node: Node, module: str) -> None:
+        self.node = node
+        self.module = module
+        self._actions: dict[str, ActionClient] = {}
+        self._services: dict[str, Client] = {}
+
+    def _name(self, entity: str) -> str:
+        return f"/{self.module}/{entity}"
+
+    def action_client(self, request: str, action_type: type) -> ActionClient:
+        """The (cached) action client of an execution request."""
+        client = self._actions.get(request)
+        if client is None:
+            client = ActionClient(self.node, action_type, self._name(request))
+            self._actions[request] = client
+        return client
+
+    def service_client(self, request: str, srv_type: type) -> Client:
+        """The (cached) service client of a control request."""
+        client = self._services.get(request)
+        if client is None:
+            client = self.node.create_client(srv_type, self._name(request))
+            self._services[request] = client
+        return client
+
+    def send(
+        self,
+        request: str,
+        action_type: type,
+        goal: Any = None,
+        on_feedback: Optional[Callable[[Any], None]] = None,
+        **fields: Any,
+    ) -> ExecHandle:
+        """Send an execution request; ``goal`` or keyword fields of the goal message."""
+        if goal is None:
+            goal = action_type.Goal(**fields)
+        handle = ExecHandle(request, on_feedback)
+        client = self.action_client(request, action_type)
+        sent = client.send_goal_async(goal, feedback_callback=handle._feedback)
+
+        def on_goal_response(future: Future) -> None:
+            goal_handle = future.result()
+            if goal_handle is None or not goal_handle.accepted:
+                handle._finish(
+                    FinalReply(
+                        GoalStatus.STATUS_ABORTED,
+                        None,
+                        ReportCatalog.INVALID_PARAMETER.with_message("goal rejected"),
+                    )
+                )
+                return
+            handle.goal_handle = goal_handle
+            goal_handle.get_result_async().add_done_callback(on_result)
+
+        def on_result(future: Future) -> None:
+            response = future.result()
+            result = response.result
+            handle._finish(FinalReply(response.status, result, report_from_msg(result.report)))
+
+        sent.add_done_callback(on_goal_response)
+        return handle
+
+    def call(self, request: str, srv_type: type, req: Any = None, **fields: Any) -> Future:
+        """Call a control request; the future resolves with the response (``.report``)."""
+        if req is None:
+            req = srv_type.Request(**fields)
+        return self.service_client(request, srv_type).call_async(req)  # type: ignore[no-any-return]
+
+    def abort(self, activity_id: int = Abort.Request.ALL) -> Future:
+        """Call ``/<module>/abort`` for one activity or all."""
+        return self.call("abort", Abort, activity_id=activity_id)
+
+    def reader(self, poster: str, msg_type: type) -> PosterReader[Any]:
+        """Read the module's poster ``/<module>/<poster>``."""
+        return PosterReader(self.node, self._name(poster), msg_type)
+
+    def wait_for_servers(self, timeout_sec: float = 10.0) -> bool:
+        """Wait (outside callbacks) until every client made so far sees its server."""
+        deadline = time.monotonic() + timeout_sec
+        for action in self._actions.values():
+            if not action.wait_for_server(timeout_sec=max(0.0, deadline - time.monotonic())):
+                return False
+        for service in self._services.values():
+            if not service.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
+                return False
+        return True
+
+
+def spin_until(
+    executor: Executor,
+    condition: Future | Callable[[], bool],
+    timeout_sec: float,
+    step_sec: float = 0.01,
+) -> bool:
+    """Spin ``executor`` until the future is done or the predicate holds, or the timeout
+    passes (wall time). Returns whether the condition was met. For scripts and tests only:
+    never call it from a callback."""
+    def is_met() -> bool:
+        return condition.done() if isinstance(condition, Future) else bool(condition())
+
+    deadline = time.monotonic() + timeout_sec
+    while not is_met():
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            return is_met()
+        executor.spin_once(timeout_sec=min(step_sec, remaining))
+    return True
