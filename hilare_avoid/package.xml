@@ -3,7 +3,7 @@
 <package format="3">
   <name>hilare_avoid</name>
   <version>0.1.0</version>
-  <description>Avoid: the rotational potential field (RtCam goal reaching, RtPtCam path tracking) of Khatib's thesis, ch. 1-2.</description>
+  <description>Avoid: rotational potential field, RtCam and RtPtCam (thesis ch. 1-2).</description>
   <maintainer email="hilare2@example.org">Hilare2 ROS 2 team</maintainer>
   <license>Apache-2.0</license>
 

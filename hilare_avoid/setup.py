@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Hilare2 ROS 2 team",
     maintainer_email="hilare2@example.org",
-    description="Avoid: the rotational potential field (RtCam goal reaching, RtPtCam path tracking) of Khatib's thesis, ch. 1-2.",
+    description="Avoid: rotational potential field, RtCam and RtPtCam (thesis ch. 1-2).",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

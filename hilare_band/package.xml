@@ -3,7 +3,7 @@
 <package format="3">
   <name>hilare_band</name>
   <version>0.1.0</version>
-  <description>Band: the elastic band, the nonholonomic bubble band and Bezier execution of Khatib's thesis, ch. 5-7.</description>
+  <description>Band: elastic band, nonholonomic bubble band, Bezier execution (thesis ch. 5-7).</description>
   <maintainer email="hilare2@example.org">Hilare2 ROS 2 team</maintainer>
   <license>Apache-2.0</license>
 

@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Hilare2 ROS 2 team",
     maintainer_email="hilare2@example.org",
-    description="Band: the elastic band, the nonholonomic bubble band and Bezier execution of Khatib's thesis, ch. 5-7.",
+    description="Band: elastic band, nonholonomic bubble band, Bezier execution (thesis ch. 5-7).",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

@@ -3,7 +3,7 @@
 <package format="3">
   <name>hilare_sbc</name>
   <version>0.1.0</version>
-  <description>SBC: sensor-based actions and plans of them (task potentials, SBCM) of Khatib's thesis, ch. 3-4.</description>
+  <description>SBC: sensor-based actions and plans of them, task potentials (thesis ch. 3-4).</description>
   <maintainer email="hilare2@example.org">Hilare2 ROS 2 team</maintainer>
   <license>Apache-2.0</license>
 

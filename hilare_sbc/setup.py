@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Hilare2 ROS 2 team",
     maintainer_email="hilare2@example.org",
-    description="SBC: sensor-based actions and plans of them (task potentials, SBCM) of Khatib's thesis, ch. 3-4.",
+    description="SBC: sensor-based actions and plans of them, task potentials (thesis ch. 3-4).",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

@@ -3,7 +3,7 @@
 <package format="3">
   <name>hilare_sim</name>
   <version>0.1.0</version>
-  <description>The simulated Hilare2: worlds, robot profiles, laser and 32-sonar ring, diff-drive kinematics.</description>
+  <description>The simulated Hilare2: worlds, robot profiles, laser, sonar ring, kinematics.</description>
   <maintainer email="hilare2@example.org">Hilare2 ROS 2 team</maintainer>
   <license>Apache-2.0</license>
 

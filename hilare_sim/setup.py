@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Hilare2 ROS 2 team",
     maintainer_email="hilare2@example.org",
-    description="The simulated Hilare2: worlds, robot profiles, laser and 32-sonar ring, diff-drive kinematics.",
+    description="The simulated Hilare2: worlds, robot profiles, laser, sonar ring, kinematics.",
     license="Apache-2.0",
     entry_points={"console_scripts": []},
 )

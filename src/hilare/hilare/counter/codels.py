@@ -11,12 +11,13 @@ from __future__ import annotations
 import math
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Protocol
+from typing import Any, Optional, Protocol
 
 from hilare.genom.activity import Activity
 from hilare.genom.config import ModuleConfig, param
-from hilare.genom.reports import Report, ReportCatalog
+from hilare.genom.reports import Report, ReportCatalog, numbered
 from hilare.genom.states import ActivityState
 
 S = ActivityState
@@ -29,8 +30,8 @@ FAIL_REPORT, EXCEPTION, ZOMBIE = 0, 1, 2
 class CounterReports(ReportCatalog, module_number=1):
     """Reports of the counter module (module number 1)."""
 
-    FAULT = 1
-    BUSY = 2
+    FAULT = numbered(1)
+    BUSY = numbered(2)
 
 
 @dataclass

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from hilare_msgs.action import CounterCountTo, CounterFollow, CounterInjectFault, CounterWait
-from hilare_msgs.msg import CounterState
-from hilare_msgs.srv import CounterReset, CounterSetStep
-
 from hilare.counter.codels import CounterCodels, CounterConfig, CounterData, CounterReports
 from hilare.genom.module import GenomModule
 from hilare.genom.poster import PosterReader
 from hilare.genom.reports import Report, ReportCatalog
 from hilare.genom.runtime import run_node
+from hilare_msgs.action import CounterCountTo, CounterFollow, CounterInjectFault, CounterWait
+from hilare_msgs.msg import CounterState
+from hilare_msgs.srv import CounterReset, CounterSetStep
 
 MODULE = "counter"
 
@@ -70,14 +69,16 @@ class CounterModule(GenomModule[CounterConfig]):
         self.codels.permanent(now)
         self.state_poster.write(CounterState(value=self.data.value, step=self.data.step))
 
-    def _set_step(self, request: CounterSetStep.Request, response: CounterSetStep.Response) -> Report:
+    def _set_step(
+        self, request: CounterSetStep.Request, response: CounterSetStep.Response
+    ) -> Report:
         response.previous_step = self.data.step
         return self.update_config(step=int(request.step))
 
     def _reset(self, request: CounterReset.Request, response: CounterReset.Response) -> Report:
         writers = [a.name for a in self.core.alive() if a.request.name in ("count_to", "follow")]
         if writers:
-            return CounterReports.BUSY.with_message(f"value is being written by {', '.join(writers)}")
+            return CounterReports.BUSY.with_message(f"value written by {', '.join(writers)}")
         self.data.value = int(request.value)
         return ReportCatalog.OK
 
@@ -92,4 +93,4 @@ class CounterModule(GenomModule[CounterConfig]):
 
 def main(args: list[str] | None = None) -> int:
     """``ros2 run hilare counter``."""
-    return run_node(lambda: CounterModule(), args)
+    return run_node(CounterModule, args)

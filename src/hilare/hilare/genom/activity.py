@@ -8,9 +8,10 @@ the next period". A codel never blocks.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import SimpleNamespace
-from typing import Any, Callable, Optional, Union
+from typing import Any, Optional, Union
 
 from hilare.genom.reports import Report, ReportCatalog
 from hilare.genom.states import ActivityState

@@ -8,12 +8,11 @@ other modules' callbacks without blocking an executor (GenoM's non-blocking
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 from action_msgs.msg import GoalStatus
-from hilare_msgs.msg import Activity as ActivityMsg
-from hilare_msgs.srv import Abort
 from rclpy.action import ActionClient
 from rclpy.client import Client
 from rclpy.executors import Executor
@@ -23,6 +22,8 @@ from rclpy.task import Future
 from hilare.genom.conversions import report_from_msg
 from hilare.genom.poster import PosterReader
 from hilare.genom.reports import Report, ReportCatalog
+from hilare_msgs.msg import Activity as ActivityMsg
+from hilare_msgs.srv import Abort
 
 
 @dataclass
@@ -82,7 +83,7 @@ class ExecHandle:
         """Ask the module to interrupt the activity (action cancel)."""
         if self.goal_handle is None:
             raise RuntimeError(f"{self.request}: the goal was not accepted yet")
-        return self.goal_handle.cancel_goal_async()  # type: ignore[no-any-return]
+        return self.goal_handle.cancel_goal_async()
 
 
 class ModuleClient:
@@ -116,7 +117,7 @@ class ModuleClient:
     def send(
         self,
         request: str,
-        action_type: type,
+        action_type: Any,
         goal: Any = None,
         on_feedback: Optional[Callable[[Any], None]] = None,
         **fields: Any,
@@ -150,11 +151,11 @@ class ModuleClient:
         sent.add_done_callback(on_goal_response)
         return handle
 
-    def call(self, request: str, srv_type: type, req: Any = None, **fields: Any) -> Future:
+    def call(self, request: str, srv_type: Any, req: Any = None, **fields: Any) -> Future:
         """Call a control request; the future resolves with the response (``.report``)."""
         if req is None:
             req = srv_type.Request(**fields)
-        return self.service_client(request, srv_type).call_async(req)  # type: ignore[no-any-return]
+        return self.service_client(request, srv_type).call_async(req)
 
     def abort(self, activity_id: int = Abort.Request.ALL) -> Future:
         """Call ``/<module>/abort`` for one activity or all."""

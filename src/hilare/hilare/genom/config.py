@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence, get_type_hints
+from typing import Any, Optional, get_type_hints
 
 SUPPORTED_TYPES = (bool, int, float, str)
 
@@ -20,8 +21,8 @@ def param(
     default: Any,
     description: str,
     *,
-    min: Optional[float] = None,  # noqa: A002 - the natural names for a range
-    max: Optional[float] = None,  # noqa: A002
+    min: Optional[float] = None,
+    max: Optional[float] = None,
     read_only: bool = False,
     choices: Optional[Sequence[str]] = None,
 ) -> Any:

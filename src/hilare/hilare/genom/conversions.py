@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 from builtin_interfaces.msg import Time as TimeMsg
+
+from hilare.genom.activity import Activity
+from hilare.genom.reports import Report
+from hilare.genom.timing import TaskTiming
 from hilare_msgs.msg import Activity as ActivityMsg
 from hilare_msgs.msg import ActivityState as ActivityStateMsg
 from hilare_msgs.msg import Report as ReportMsg
 from hilare_msgs.msg import TaskInfo
 
-from hilare.genom.activity import Activity
-from hilare.genom.reports import Report
-from hilare.genom.timing import TaskTiming
-
 
 def seconds_to_time_msg(seconds: float) -> TimeMsg:
     """A ``builtin_interfaces/Time`` for ``seconds`` (>= 0)."""
-    total_ns = max(0, int(round(seconds * 1e9)))
+    total_ns = max(0, round(seconds * 1e9))
     return TimeMsg(sec=total_ns // 1_000_000_000, nanosec=total_ns % 1_000_000_000)
 
 

@@ -13,8 +13,9 @@ stepped by hand in unit tests.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Optional, Protocol
+from typing import Any, Optional, Protocol
 
 from hilare.genom.activity import Activity, Codel, ExecRequest
 from hilare.genom.reports import Report, ReportCatalog
@@ -117,7 +118,7 @@ class ModuleCore:
         if request.name in self.requests:
             raise ValueError(f"{self.name}: request {request.name} declared twice")
         if request.task not in self.tasks:
-            raise ValueError(f"{self.name}: request {request.name} names unknown task {request.task}")
+            raise ValueError(f"{self.name}: {request.name} names unknown task {request.task}")
         self.requests[request.name] = request
         return request
 
@@ -144,6 +145,7 @@ class ModuleCore:
         self,
         request: str,
         goal: Any,
+        *,
         output: Any = None,
         feedback: Any = None,
         now: float = 0.0,
@@ -206,7 +208,9 @@ class ModuleCore:
                 )
         return None
 
-    def abort(self, activity_id: int = ABORT_ALL, now: float = 0.0, by: str = "abort") -> tuple[Report, list[int]]:
+    def abort(
+        self, activity_id: int = ABORT_ALL, now: float = 0.0, by: str = "abort"
+    ) -> tuple[Report, list[int]]:
         """Interrupt one activity, or all (``ABORT_ALL``); the only way out of ZOMBIE.
 
         Returns the report of the abort request and the ids it acted on.
@@ -342,15 +346,17 @@ class ModuleCore:
     def _set_state(self, act: Activity, state: ActivityState) -> None:
         previous = act.state
         act.state = state
-        if state == S.ETHER:
+        if state in (S.ETHER, S.ZOMBIE) and act.feedback_pending:
+            # the last progress goes out before the final reply
             act.feedback_pending = False
+            self.listener.activity_changed(act, previous)
+        if state == S.ETHER:
             self.listener.activity_finished(act)
             return
         if state == S.ZOMBIE:
             if act.report.ok:
                 act.report = ReportCatalog.ZOMBIE.with_message(f"{act.name} turned zombie")
             self.zombie = act
-            act.feedback_pending = False
             self.listener.activity_finished(act)
             self.listener.module_frozen(act)
             return

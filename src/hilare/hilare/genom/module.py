@@ -17,11 +17,10 @@ import dataclasses
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Generic, Optional, TypeVar
+from typing import Any, Generic, Optional, TypeVar
 
-from hilare_msgs.msg import ControlPoster
-from hilare_msgs.srv import Abort
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -44,6 +43,8 @@ from hilare.genom.poster import PosterReader, PosterWriter
 from hilare.genom.reports import Report, ReportCatalog
 from hilare.genom.states import ActivityState
 from hilare.genom.timing import TaskTiming
+from hilare_msgs.msg import ControlPoster
+from hilare_msgs.srv import Abort
 
 ConfigT = TypeVar("ConfigT", bound=ModuleConfig)
 ControlHandler = Callable[[Any, Any], Report]
@@ -143,7 +144,7 @@ class GenomModule(Node, Generic[ConfigT]):
         problem = self.check_config(config)
         if problem is not None:
             raise ConfigError(f"{self.module}: {problem}")
-        return config  # type: ignore[no-any-return]
+        return config
 
     def check_config(self, config: ConfigT) -> Optional[str]:
         """Cross-field validation of a whole configuration; override in modules."""
@@ -321,8 +322,8 @@ class GenomModule(Node, Generic[ConfigT]):
             self.core.submit(
                 request,
                 goal_handle.request,
-                action_type.Result(),
-                action_type.Feedback(),
+                output=action_type.Result(),
+                feedback=action_type.Feedback(),
                 now=self.now_seconds(),
                 handle=link,
             )

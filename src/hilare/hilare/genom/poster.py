@@ -8,7 +8,8 @@ a reader that arrives late still gets the last value, as a shared-memory read wo
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Generic, Optional, TypeVar
+from collections.abc import Callable
+from typing import Any, Generic, Optional, TypeVar
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node

@@ -2,17 +2,19 @@
 
 A code is 32 bits: the high 16 bits number the module (0 for the reports every module shares),
 the low 16 bits number the report within the module, as GenoM's ``S_<module>_<REPORT>``
-(digest ``seed-architecture.md`` §1.10). A module declares its own reports as integer class
-attributes of a :class:`ReportCatalog` subclass; they become :class:`Report` constants::
+(digest ``seed-architecture.md`` §1.10). A module declares its own reports as class
+attributes of a :class:`ReportCatalog` subclass made with :func:`numbered`; they become named
+:class:`Report` constants::
 
     class CounterReports(ReportCatalog, module_number=1):
-        TIMEOUT = 1
+        FAULT = numbered(1)     # Report((1 << 16) | 1, "FAULT")
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
-from typing import Any, ClassVar, Iterator
+from typing import Any, ClassVar
 
 MODULE_SHIFT = 16
 MAX_REPORT_NUMBER = (1 << MODULE_SHIFT) - 1
@@ -67,10 +69,10 @@ class ReportCatalog:
             raise ValueError(f"{cls.__name__}: module_number must be in 1..{MAX_REPORT_NUMBER}")
         cls.module_number = module_number
         for attr, value in list(vars(cls).items()):
-            if attr.isupper() and isinstance(value, int) and not isinstance(value, bool):
-                if not 0 < value <= MAX_REPORT_NUMBER:
+            if isinstance(value, Report) and value.name == _UNNAMED:
+                if not 0 < value.code <= MAX_REPORT_NUMBER:
                     raise ValueError(f"{cls.__name__}.{attr}: report number out of range")
-                setattr(cls, attr, Report((module_number << MODULE_SHIFT) | value, attr))
+                setattr(cls, attr, Report((module_number << MODULE_SHIFT) | value.code, attr))
         codes = [report.code for report in cls.all()]
         if len(codes) != len(set(codes)):
             raise ValueError(f"{cls.__name__}: two reports share a code")
@@ -95,6 +97,14 @@ class ReportCatalog:
         """The report with this name, or None."""
         value = getattr(cls, name, None)
         return value if isinstance(value, Report) else None
+
+
+_UNNAMED = "\0unnamed"
+
+
+def numbered(number: int) -> Report:
+    """Declare report ``number`` (1..65535) of a module inside its :class:`ReportCatalog`."""
+    return Report(number, _UNNAMED)
 
 
 def invalid(message: str) -> Report:

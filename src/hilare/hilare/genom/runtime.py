@@ -8,19 +8,24 @@ rclpy 7.1.6 wheels the ``MultiThreadedExecutor`` loses most of a message stream
 
 from __future__ import annotations
 
+import os
 import sys
-from typing import Callable, Optional, Sequence
+from collections.abc import Callable, Sequence
+from typing import Optional
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from hilare.genom.module import ConfigError
 
 
-def make_executor(context: Optional[Context] = None) -> SingleThreadedExecutor:
+def make_executor(context: Optional[Context] = None) -> Executor:
     """The executor every module and tool of the suite spins on."""
+    if os.environ.get("HILARE_EXECUTOR", "single") == "events":
+        return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
 
 

@@ -37,7 +37,7 @@ class TaskTiming:
         if self.last_wake is not None:
             gap = wake_time - self.last_wake
             if gap > LATE_FACTOR * self.period:
-                self.missed_periods += int(round(gap / self.period)) - 1
+                self.missed_periods += round(gap / self.period) - 1
             elif gap < 0.0:  # clock jumped back (replay loop): restart the accounting
                 self.last_wake = None
         self.last_wake = wake_time
