@@ -13,6 +13,7 @@ stepped by hand in unit tests.
 from __future__ import annotations
 
 import logging
+import traceback
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, Optional, Protocol
@@ -91,8 +92,10 @@ class ModuleCore:
         name: str,
         reports: type[ReportCatalog] = ReportCatalog,
         listener: Optional[CoreListener] = None,
+        log_error: Optional[Callable[[str], None]] = None,
     ) -> None:
         self.name = name
+        self.log_error: Callable[[str], None] = log_error if log_error is not None else _log.error
         self.reports = reports
         self.listener: CoreListener = listener if listener is not None else _SilentListener()
         self.tasks: dict[str, TaskSpec] = {}
@@ -194,7 +197,7 @@ class ModuleCore:
         try:
             verdict = spec.check_input(goal)
         except Exception as exc:  # a validator bug must not take the module down
-            _log.exception("%s: validator of %s raised", self.name, spec.name)
+            self.log_error(f"validator of {spec.name} raised:\n{traceback.format_exc()}")
             return ReportCatalog.CODEL_EXCEPTION.with_message(
                 f"validator of {spec.name} raised {exc!r}"
             )
@@ -296,7 +299,7 @@ class ModuleCore:
                 self.last_report = ReportCatalog.CODEL_EXCEPTION.with_message(
                     f"permanent codel of task {task} raised {exc!r}"
                 )
-                _log.exception("%s: permanent codel of task %s raised", self.name, task)
+                self.log_error(f"permanent codel of {task} raised:\n{traceback.format_exc()}")
         for act in self.task_activities(task):
             if act.state in (S.INIT, S.SLEEP) or self.zombie is not None:
                 continue
@@ -329,7 +332,9 @@ class ModuleCore:
             requested = codel(act)
             next_state = ActivityState(requested)
         except Exception as exc:
-            _log.exception("%s: codel of %s in %s raised", self.name, act.name, ran_in.name)
+            self.log_error(
+                f"{ran_in.name} codel of {act.name} raised:\n{traceback.format_exc()}"
+            )
             act.report = ReportCatalog.CODEL_EXCEPTION.with_message(
                 f"{act.name}: {ran_in.name} codel raised {exc!r}"
             )

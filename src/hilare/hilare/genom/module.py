@@ -85,7 +85,9 @@ class GenomModule(Node, Generic[ConfigT]):
         super().__init__(module, **node_kwargs)
         self.module = module
         self._lock = threading.RLock()
-        self.core = ModuleCore(module, self.reports, listener=self)
+        self.core = ModuleCore(
+            module, self.reports, listener=self, log_error=self.get_logger().error
+        )
         self._control_group = MutuallyExclusiveCallbackGroup()
         self._timings: dict[str, TaskTiming] = {}
         self._action_types: dict[str, Any] = {}

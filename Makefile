@@ -1,0 +1,39 @@
+# Hilare2 ROS 2 suite. `make demo` runs the main job, `make test` the tests; both set up
+# everything first (project venv, pinned ROS 2 Jazzy wheels, colcon build) and reuse it.
+SHELL := /bin/bash
+RUN := scripts/run.sh
+LINT_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc \
+              hilare_band/hilare_band hilare_sim/hilare_sim scripts tests src/hilare/test
+TYPE_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc \
+              hilare_band/hilare_band hilare_sim/hilare_sim
+
+.PHONY: setup demo test lint typecheck unit bench bench-quick clean
+
+setup:
+	@scripts/setup.sh
+
+# The main job. Until the default mission exists (issue 8), the framework demonstration.
+demo: setup
+	@echo "make demo: the default mission is not built yet; running the framework demonstration"
+	@scripts/hilare demo-framework
+
+lint: setup
+	@$(RUN) ruff check $(LINT_PATHS)
+
+typecheck: setup
+	@$(RUN) mypy $(TYPE_PATHS)
+
+unit: setup
+	@$(RUN) python -m pytest
+
+test: setup lint typecheck unit
+
+# Benchmarks regenerate BENCHMARKS.md (see its header for what each row measures).
+bench: setup
+	@$(RUN) python scripts/bench_report.py
+
+bench-quick: setup
+	@$(RUN) python scripts/bench_report.py --quick --output /tmp/BENCHMARKS.quick.md
+
+clean:
+	rm -rf build install log .colcon
