@@ -84,5 +84,5 @@ def test_framework_demonstration_meets_every_expectation() -> None:
     text = "\n".join(lines)
     assert failures == 0, text
     for expected in ("[ok ] intermediate reply", "interrupted by count_to#",
-                     "STALE_POSTER", "WAIT_ABORT_ZOMBIE_ACTIVITY", "every expectation met"):
+                     "STALE_POSTER", "frozen by zombie activity", "every expectation met"):
         assert expected in text
