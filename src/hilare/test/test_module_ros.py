@@ -383,3 +383,68 @@ def test_request_flood_the_period_holds_and_every_request_is_answered(rig: Rig) 
     assert steps >= 0.8 * elapsed / PERIOD
     control = rig.latest_control()
     assert control.requests_received >= i
+
+
+# ---------------------------------------------------------------- clients inside callbacks
+def test_client_api_works_from_inside_callbacks_without_blocking(rig: Rig) -> None:
+    """A supervisor chains requests from its own timer and reply callbacks, on the executor
+    that also spins the module: nothing may block, or nothing would progress."""
+    supervisor = rig.h.node("supervisor")
+    client = ModuleClient(supervisor, "counter")
+    replies: list[FinalReply] = []
+    targets = [4, -2, 6]
+
+    def send_next() -> None:
+        handle = client.send("count_to", CounterCountTo, target=targets[len(replies)])
+        handle.final.add_done_callback(on_final)
+
+    def on_final(future: Any) -> None:
+        replies.append(future.result())
+        if len(replies) < len(targets):
+            send_next()
+
+    def on_tick() -> None:
+        timer.cancel()
+        send_next()
+
+    timer = supervisor.create_timer(0.01, on_tick)
+    rig.h.wait(lambda: len(replies) == len(targets), what="three chained replies")
+    assert [r.result.value for r in replies] == targets and all(r.ok for r in replies)
+
+
+# ---------------------------------------------------------------- simulated time
+def test_tasks_follow_sim_time_published_on_clock(harness: RosHarness) -> None:
+    from rclpy.qos import QoSProfile
+    from rosgraph_msgs.msg import Clock
+
+    from hilare.genom.conversions import seconds_to_time_msg
+
+    module = harness.add(CounterModule(
+        context=harness.context,
+        parameter_overrides=[Parameter("use_sim_time", value=True),
+                             Parameter("period", value=0.1)],
+    ))
+    node = harness.node("clock_source")
+    clock_pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+    client = ModuleClient(node, "counter")
+    sim_time = [100.0]
+
+    def advance(seconds: float) -> None:
+        end = sim_time[0] + seconds
+        while sim_time[0] < end - 1e-9:
+            sim_time[0] = round(sim_time[0] + 0.01, 6)
+            clock_pub.publish(Clock(clock=seconds_to_time_msg(sim_time[0])))
+            harness.executor.spin_once(timeout_sec=0.001)
+
+    harness.wait(lambda: clock_pub.get_subscription_count() > 0, what="/clock subscriber")
+    advance(0.2)
+    handle = client.send("count_to", CounterCountTo, target=1000, timeout=0.5)
+    harness.wait(lambda: handle.goal_handle is not None, what="goal accepted")
+    steps_before = module.task_timing("count").steps
+    wall = time.monotonic()
+    harness.wait(lambda: time.monotonic() - wall > 0.3, what="wall time passing")
+    assert module.task_timing("count").steps == steps_before  # no /clock, no step
+    advance(1.0)
+    reply = harness.result(handle.final, what="timeout in sim time")
+    assert reply.report.name == "TIMEOUT"
+    assert 4 <= reply.result.value <= 6  # 0.5 s of sim time at 10 Hz, one step per period
