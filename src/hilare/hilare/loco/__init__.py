@@ -1,0 +1,1 @@
+"""Loco: locomotion — servoing the base on a reference, elementary motions, odometry."""
