@@ -19,5 +19,5 @@ setup(
     maintainer_email="hilare2@example.org",
     description="The simulated Hilare2: worlds, robot profiles, laser, sonar ring, kinematics.",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["sim = hilare_sim.node:main"]},
 )

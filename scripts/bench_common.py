@@ -7,6 +7,7 @@ Child processes are isolated from each other and from the rest of the machine by
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -59,6 +60,22 @@ def summarize(samples_s: Sequence[float]) -> JsonDict:
         "mean_ms": float(arr.mean()),
         "min_ms": float(arr.min()),
         "max_ms": float(arr.max()),
+    }
+
+
+TREND_FRACTION = 0.1
+"""Share of the samples at each end whose medians :func:`trend` compares."""
+
+
+def trend(samples_s: Sequence[float]) -> JsonDict:
+    """Median of the first and of the last ``TREND_FRACTION`` of the samples [ms], to show a
+    drift over the run (e.g. a cost growing with the number of requests served)."""
+    k = max(1, int(len(samples_s) * TREND_FRACTION))
+    if len(samples_s) < 2 * k:
+        return {"first_p50_ms": None, "last_p50_ms": None}
+    return {
+        "first_p50_ms": float(np.median(samples_s[:k])) * MS_PER_S,
+        "last_p50_ms": float(np.median(samples_s[-k:])) * MS_PER_S,
     }
 
 
@@ -131,10 +148,8 @@ def start_child(cmd: Sequence[str], env: Mapping[str, str], stderr_path: Path) -
 
 def kill_child(proc: subprocess.Popen) -> None:
     """SIGKILL the child's process group and reap it."""
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.killpg(proc.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
     proc.wait()
 
 
@@ -152,10 +167,8 @@ def wait_child(proc: subprocess.Popen, timeout_s: float) -> bool:
 def stop_child(proc: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> bool:
     """SIGTERM the child, then SIGKILL after ``grace_s``. Returns False when it was killed."""
     if proc.poll() is None:
-        try:
+        with contextlib.suppress(ProcessLookupError):
             proc.send_signal(signal.SIGTERM)
-        except ProcessLookupError:
-            pass
     return wait_child(proc, grace_s)
 
 

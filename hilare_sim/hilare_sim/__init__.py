@@ -1,4 +1,4 @@
-"""The simulated Hilare2: worlds, robot profiles, laser, sonar ring, kinematics.
-
-This package is filled by its own issue; today it holds the package skeleton only.
-"""
+"""The simulated Hilare2: a deterministic stepper (:mod:`hilare_sim.core`, no ROS) and the
+node that publishes ``/clock``, ``/scan``, ``/sonar``, ``/odom`` and ``/sim/truth`` and obeys
+``/cmd_vel`` (:mod:`hilare_sim.node`). Worlds and robot profiles come from
+:mod:`hilare.models`."""

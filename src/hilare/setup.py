@@ -23,6 +23,9 @@ setup(
     entry_points={
         "console_scripts": [
             "counter = hilare.counter.node:main",
+            "loco = hilare.loco.node:main",
+            "us = hilare.us.node:main",
+            "laser = hilare.laser.node:main",
             "hilare = hilare.cli:main",
         ],
     },

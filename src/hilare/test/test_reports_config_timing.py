@@ -47,7 +47,8 @@ class SampleConfig(ModuleConfig):
 
 def test_param_infos_and_value_checks() -> None:
     infos = {info.name: info for info in param_infos(SampleConfig)}
-    assert set(infos) == {"control_poster_period", "gain", "count", "mode", "enabled"}
+    assert set(infos) == {"control_poster_period", "result_timeout", "gain", "count", "mode",
+                          "enabled"}
     gain = infos["gain"]
     assert (gain.type, gain.min, gain.max) == (float, 0.0, 10.0)
     assert check_value(gain, 2) is None  # an int is accepted for a float

@@ -58,6 +58,12 @@ class ModuleConfig:
     control_poster_period: float = param(
         1.0, "period of the unsolicited control poster publication [s]", min=0.05, max=60.0
     )
+    result_timeout: float = param(
+        30.0,
+        "how long a finished activity's final reply stays available to clients [s]; rclpy "
+        "keeps 900 s by default, which slows every action round trip as goals accumulate",
+        min=1.0, max=3600.0, read_only=True,
+    )
 
 
 def param_infos(config_type: type) -> list[ParamInfo]:

@@ -311,6 +311,7 @@ class GenomModule(Node, Generic[ConfigT]):
             handle_accepted_callback=lambda handle: self._accepted(name, handle),
             cancel_callback=self._cancel,
             callback_group=self._control_group,
+            result_timeout=round(self.config.result_timeout),
         )
         self._servers.append(server)
         return spec

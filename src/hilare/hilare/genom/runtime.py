@@ -1,9 +1,12 @@
 """Running module nodes: the executor the framework uses and a thin ``main``.
 
 The executor is the ``SingleThreadedExecutor``, chosen by measurement (BENCHMARKS.md,
-``scripts/bench_executors.py``): codels never block, so one thread suffices, and on the
-rclpy 7.1.6 wheels the ``MultiThreadedExecutor`` loses most of a message stream
-(rclpy issue #1452) while ``EventsExecutor.spin()`` was seen firing no timers.
+``scripts/bench_executors.py``, ``scripts/bench_framework.py``): codels never block, so one
+thread suffices. On the rclpy 7.1.6 wheels the ``MultiThreadedExecutor`` fires a 1 kHz timer
+only 60-190 times a second (rclpy issue #1452); the ``EventsExecutor`` is cheaper per message
+but its ``spin()`` fires no timers and cannot be stopped, and it re-runs a pending coroutine
+without pause, so a module with a running activity takes a whole core.
+``HILARE_EXECUTOR=events`` selects it anyway (driven by ``spin_once``), for measurements.
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from hilare.genom.module import ConfigError
+
+SPIN_STEP = 0.1
+"""[s] spin_once timeout of :func:`run_node` (``EventsExecutor.spin()`` is unusable)."""
 
 
 def make_executor(context: Optional[Context] = None) -> Executor:
@@ -40,7 +46,8 @@ def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) 
     try:
         node = factory()
         executor.add_node(node)
-        executor.spin()
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_STEP)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

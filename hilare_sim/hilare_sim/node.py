@@ -1,0 +1,223 @@
+"""The ``hilare_sim`` node: the simulated Hilare2 as seen by the modules.
+
+Publishes ``/clock`` (the simulator owns time), ``/scan`` (``sensor_msgs/LaserScan``), the 32
+sonars on ``/sonar`` (``sensor_msgs/Range``, one message per fired sensor, frame
+``sonar_<i>``, REP-117 infinities), ``/odom`` (``nav_msgs/Odometry``, with the profile's
+odometric drift) and ``/sim/truth`` (ground truth, clearance, collisions; for tests and plots
+only); obeys ``/cmd_vel`` (``geometry_msgs/Twist``) and holds the robot when it is stale.
+``/sim/set_sonar_mode`` is the sonar hardware's firing control, used by the US module.
+
+Two modes: ``realtime`` (a wall timer at the physics step) and ``fast`` (steps as fast as the
+executor allows, optionally capped at ``max_realtime_factor``). In one process, modules can be
+driven by the simulator's clock directly (:meth:`SimNode.drive_clock`), which costs no
+``/clock`` traffic; in separate processes they use ``use_sim_time`` and ``/clock``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Optional
+
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry
+from rclpy.clock import ROSClock
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.time import Time
+from rclpy.time_source import TimeSource
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan, Range
+
+from hilare.genom.conversions import report_to_msg, seconds_to_time_msg
+from hilare.genom.reports import ReportCatalog
+from hilare.genom.runtime import run_node
+from hilare.models.geometry import Pose2D
+from hilare.models.robot import load_profile
+from hilare.models.sensors import SELECT, SIMULT
+from hilare.models.world import World
+from hilare_msgs.msg import SimTruth
+from hilare_msgs.srv import UsSetMode
+from hilare_sim.core import SimSettings, Simulator
+
+SENSOR_QOS = QoSProfile(depth=10)
+"""Reliable, volatile, keep-last 10: nothing is lost in process; best-effort readers match."""
+MODES = ("realtime", "fast")
+
+
+def _yaw_quaternion(theta: float) -> tuple[float, float]:
+    return math.sin(theta / 2.0), math.cos(theta / 2.0)
+
+
+class SimNode(Node):
+    """The simulator node; all the physics is in :class:`hilare_sim.core.Simulator`."""
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__("hilare_sim", **node_kwargs)
+        declare = self.declare_parameter
+        world_name = str(declare("world", "empty_room").value)
+        profile_name = str(declare("profile", "hilare2").value)
+        start = Pose2D(float(declare("start_x", 1.0).value), float(declare("start_y", 1.0).value),
+                       float(declare("start_theta", 0.0).value))
+        self.mode = str(declare("mode", "realtime").value)
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        self.max_factor = float(declare("max_realtime_factor", 0.0).value)
+        settings = SimSettings(
+            step=float(declare("step", 0.01).value),
+            cmd_timeout=float(declare("cmd_timeout", 0.25).value),
+            laser_period=float(declare("laser_period", 0.1).value),
+            sonar_period=float(declare("sonar_period", 0.05).value),
+            seed=int(declare("seed", 0).value),
+        )
+        self.sim = Simulator(World.from_yaml(world_name), load_profile(profile_name), start,
+                             settings)
+        self.profile = self.sim.profile
+        self.clock_pub = self.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        self.scan_pub = self.create_publisher(LaserScan, "/scan", SENSOR_QOS)
+        self.sonar_pub = self.create_publisher(Range, "/sonar", QoSProfile(depth=64))
+        self.odom_pub = self.create_publisher(Odometry, "/odom", SENSOR_QOS)
+        self.truth_pub = self.create_publisher(SimTruth, "/sim/truth", SENSOR_QOS)
+        self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, QoSProfile(depth=10))
+        self.create_service(UsSetMode, "/sim/set_sonar_mode", self._on_sonar_mode)
+        self._driven = TimeSource()
+        self._driven.ros_time_is_active = True
+        self._wall_start = time.monotonic()
+        self._sim_offset = 0.0
+        self.paused = False
+        period = settings.step if self.mode == "realtime" else 0.0
+        self._timer = self.create_timer(period, self._on_timer)
+        self._publish_clock()
+
+    # ----------------------------------------------------------------- clock
+    def drive_clock(self, clock: ROSClock) -> None:
+        """Make ``clock`` (another in-process node's) follow simulated time without /clock."""
+        self._driven.attach_clock(clock)
+        self._set_driven_time()
+
+    def sim_time(self) -> Time:
+        """The simulated time now."""
+        return Time(nanoseconds=round(self.sim.time * 1e9))
+
+    def _set_driven_time(self) -> None:
+        self._driven.clock_callback(Clock(clock=seconds_to_time_msg(self.sim.time)))
+
+    def _publish_clock(self) -> None:
+        self.clock_pub.publish(Clock(clock=seconds_to_time_msg(self.sim.time)))
+
+    # ----------------------------------------------------------------- inputs
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        if not self.sim.command(msg.linear.x, msg.angular.z):
+            self.get_logger().warning(
+                f"non-finite cmd_vel ({msg.linear.x}, {msg.angular.z}) rejected "
+                f"({self.sim.counters.rejected_commands} so far)", throttle_duration_sec=2.0)
+
+    def _on_sonar_mode(self, request: UsSetMode.Request, response: UsSetMode.Response) -> Any:
+        mode = {UsSetMode.Request.SIMULT: SIMULT, UsSetMode.Request.SELECT: SELECT}.get(
+            request.mode)
+        active = [int(s) for s in request.sensors] or None
+        if mode is None:
+            report = ReportCatalog.INVALID_PARAMETER.with_message(f"unknown mode {request.mode}")
+        else:
+            try:
+                self.sim.set_sonar_mode(mode, active)
+                report = ReportCatalog.OK
+            except ValueError as exc:
+                report = ReportCatalog.INVALID_PARAMETER.with_message(str(exc))
+        response.report = report_to_msg(report)
+        return response
+
+    # ----------------------------------------------------------------- stepping
+    def _on_timer(self) -> None:
+        if self.paused:
+            return
+        if self.mode == "fast" and self.max_factor > 0.0:
+            allowed = (time.monotonic() - self._wall_start) * self.max_factor
+            if self.sim.time - self._sim_offset >= allowed:
+                return
+        self.advance()
+
+    def advance(self, steps: int = 1) -> None:
+        """Run ``steps`` physics steps and publish what is due after each."""
+        for _ in range(steps):
+            result = self.sim.step()
+            self._set_driven_time()
+            self._publish_clock()
+            stamp = self.sim_time().to_msg()
+            if result.odom_due:
+                self._publish_odom(stamp)
+            if result.truth_due:
+                self._publish_truth(stamp, result.cmd_stale)
+            if result.sonar_due:
+                self._publish_sonars(stamp)
+            if result.laser_due:
+                self._publish_scan(stamp)
+
+    def _publish_scan(self, stamp: Any) -> None:
+        spec = self.profile.laser
+        msg = LaserScan()
+        msg.header.stamp = stamp
+        msg.header.frame_id = spec.frame_id
+        angles = spec.angles()
+        msg.angle_min = float(angles[0])
+        msg.angle_max = float(angles[-1])
+        msg.angle_increment = float(spec.angle_increment)
+        msg.scan_time = float(self.sim.settings.laser_period)
+        msg.range_min = float(spec.range_min)
+        msg.range_max = float(spec.range_max)
+        msg.ranges = self.sim.scan().tolist()
+        self.scan_pub.publish(msg)
+
+    def _publish_sonars(self, stamp: Any) -> None:
+        reading = self.sim.fire_sonars()
+        model = self.profile.sonar_model
+        for pos in range(len(reading.indices)):
+            if not reading.fired[pos]:
+                continue
+            msg = Range()
+            msg.header.stamp = stamp
+            msg.header.frame_id = f"sonar_{int(reading.indices[pos])}"
+            msg.radiation_type = Range.ULTRASOUND
+            msg.field_of_view = float(2.0 * model.cone_half_angle)
+            msg.min_range = float(model.range_min)
+            msg.max_range = float(model.range_max)
+            msg.range = float(reading.ranges[pos])
+            self.sonar_pub.publish(msg)
+
+    def _publish_odom(self, stamp: Any) -> None:
+        pose = self.sim.odometry_pose()
+        msg = Odometry()
+        msg.header.stamp = stamp
+        msg.header.frame_id = "odom"
+        msg.child_frame_id = "base_link"
+        msg.pose.pose.position.x = pose.x
+        msg.pose.pose.position.y = pose.y
+        qz, qw = _yaw_quaternion(pose.theta)
+        msg.pose.pose.orientation.z = qz
+        msg.pose.pose.orientation.w = qw
+        msg.twist.twist.linear.x = self.sim.state.v
+        msg.twist.twist.angular.z = self.sim.state.w
+        self.odom_pub.publish(msg)
+
+    def _publish_truth(self, stamp: Any, stale: bool) -> None:
+        state = self.sim.state
+        msg = SimTruth()
+        msg.header.stamp = stamp
+        msg.header.frame_id = "map"
+        msg.x, msg.y, msg.theta = state.pose.x, state.pose.y, state.pose.theta
+        msg.v, msg.w = state.v, state.w
+        msg.clearance = float(min(self.sim.clearance(), 1e9))
+        msg.collision = self.sim.in_collision
+        msg.collisions = self.sim.counters.collisions
+        msg.cmd_stale = stale
+        self.truth_pub.publish(msg)
+
+
+def yaw_of(orientation: Any) -> float:
+    """Heading of a quaternion that only rotates about z."""
+    return 2.0 * math.atan2(orientation.z, orientation.w)
+
+
+def main(args: Optional[list[str]] = None) -> int:
+    """``ros2 run hilare_sim sim``."""
+    return run_node(SimNode, args)

@@ -1,0 +1,107 @@
+"""The simulator stepper, without ROS."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hilare.models.geometry import Pose2D
+from hilare.models.robot import load_profile
+from hilare.models.world import World
+from hilare_sim.core import SimSettings, Simulator
+
+ROOM = {
+    "obstacles": [
+        {"name": "walls", "type": "polyline",
+         "points": [[-3, -2.5], [3, -2.5], [3, 2.5], [-3, 2.5], [-3, -2.5]]},
+        {"name": "box", "type": "box", "center": [1.5, 0.0], "size": [0.4, 0.4],
+         "known": False},
+    ]
+}
+
+
+def make(seed: int = 0, profile: str = "hilare2", **settings: float) -> Simulator:
+    return Simulator(World.from_dict(ROOM), load_profile(profile), Pose2D(0.0, 0.0, 0.0),
+                     SimSettings(seed=seed, **settings))  # type: ignore[arg-type]
+
+
+def drive(sim: Simulator, v: float, w: float, seconds: float) -> None:
+    for _ in range(round(seconds / sim.settings.step)):
+        sim.command(v, w)
+        sim.step()
+
+
+def test_same_seed_same_run_and_other_seed_other_noise() -> None:
+    runs = []
+    for seed in (3, 3, 4):
+        sim = make(seed)
+        drive(sim, 0.2, 0.1, 1.0)
+        runs.append((sim.state.pose, sim.scan(), sim.fire_sonars().ranges))
+    assert runs[0][0] == runs[1][0]
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_array_equal(runs[0][2], runs[1][2])
+    assert not np.array_equal(runs[0][1], runs[2][1])
+
+
+def test_stale_command_stops_the_robot_under_the_deceleration_limit() -> None:
+    sim = make(cmd_timeout=0.2)
+    drive(sim, 0.3, 0.0, 2.0)
+    assert sim.state.v == pytest.approx(0.3)
+    x_at_loss = sim.state.pose.x
+    for _ in range(200):  # no more commands
+        sim.step()
+    assert sim.state.v == 0.0 and sim.counters.stale_stops == 1
+    # 0.2 s at 0.3 m/s before the timeout, then braking at a_max = 0.3 m/s²: 0.06 + 0.15 m
+    assert sim.state.pose.x - x_at_loss == pytest.approx(0.21, abs=0.01)
+
+
+def test_collision_is_detected_counted_and_stops_the_robot() -> None:
+    sim = make()
+    drive(sim, 0.4, 0.0, 6.0)  # straight into the box at x = 1.3
+    assert sim.counters.collisions == 1 and sim.in_collision
+    assert sim.state.v == 0.0
+    front = sim.state.pose.x + 0.45
+    assert 1.25 < front <= 1.3 + 1e-9
+    assert sim.clearance() < 0.01
+
+
+def test_odometry_drifts_only_with_wheel_errors() -> None:
+    ideal, drifting = make(), make(profile="hilare2_drift")
+    for sim in (ideal, drifting):
+        drive(sim, 0.3, 0.2, 4.0)
+    for sim, expect_drift in ((ideal, False), (drifting, True)):
+        truth, odom = sim.state.pose, sim.odometry_pose()
+        error = math.hypot(truth.x - odom.x, truth.y - odom.y)
+        assert (error > 1e-3) is expect_drift, error
+
+
+def test_bad_commands_are_rejected_and_counted() -> None:
+    sim = make()
+    assert not sim.command(math.nan, 0.0) and not sim.command(0.1, math.inf)
+    assert sim.counters.rejected_commands == 2
+    sim.step()
+    assert sim.state.v == 0.0
+
+
+def test_sensor_schedules() -> None:
+    sim = make()
+    laser = sonar = 0
+    for _ in range(100):  # one second
+        result = sim.step()
+        laser += result.laser_due
+        sonar += result.sonar_due
+    assert (laser, sonar) == (10, 20)
+
+
+def test_a_start_inside_an_obstacle_is_refused() -> None:
+    with pytest.raises(ValueError, match="inside an obstacle"):
+        Simulator(World.from_dict(ROOM), load_profile("hilare2"), Pose2D(1.5, 0.0, 0.0))
+
+
+def test_select_mode_fires_one_sensor_at_a_time() -> None:
+    sim = make()
+    sim.set_sonar_mode("select", [1, 2, 3])
+    fired = [tuple(np.flatnonzero(sim.fire_sonars().fired)) for _ in range(4)]
+    assert [len(f) for f in fired] == [1, 1, 1, 1] and fired[0] == fired[3]

@@ -1,0 +1,6 @@
+# Laser (hilare/laser/node.py LaserConfig).
+/laser:
+  ros__parameters:
+    period: 0.05              # [s] re-expression of the segments in the current robot frame
+    profile: hilare2
+    max_scan_age: 0.5         # [s]
