@@ -21,15 +21,16 @@ from typing import Any, Optional
 
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
-from rclpy.clock import ROSClock
+from rclpy.clock import Clock, ROSClock
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.time import Time
 from rclpy.time_source import TimeSource
-from rosgraph_msgs.msg import Clock
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import LaserScan, Range
 
 from hilare.genom.conversions import report_to_msg, seconds_to_time_msg
+from hilare.genom.poster import STREAM_QOS
 from hilare.genom.reports import ReportCatalog
 from hilare.genom.runtime import run_node
 from hilare.models.geometry import Pose2D
@@ -40,8 +41,11 @@ from hilare_msgs.msg import SimTruth
 from hilare_msgs.srv import UsSetMode
 from hilare_sim.core import SimSettings, Simulator
 
-SENSOR_QOS = QoSProfile(depth=10)
+SENSOR_QOS = STREAM_QOS
 """Reliable, volatile, keep-last 10: nothing is lost in process; best-effort readers match."""
+SONAR_QOS = QoSProfile(depth=64, history=HistoryPolicy.KEEP_ALL)
+"""Reliable keep-all: a cycle is 32 messages at once; keep-last lets the writer drop the oldest
+unacknowledged ones when the reader lags (seen in fast mode)."""
 MODES = ("realtime", "fast")
 
 
@@ -73,9 +77,9 @@ class SimNode(Node):
         self.sim = Simulator(World.from_yaml(world_name), load_profile(profile_name), start,
                              settings)
         self.profile = self.sim.profile
-        self.clock_pub = self.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        self.clock_pub = self.create_publisher(ClockMsg, "/clock", QoSProfile(depth=10))
         self.scan_pub = self.create_publisher(LaserScan, "/scan", SENSOR_QOS)
-        self.sonar_pub = self.create_publisher(Range, "/sonar", QoSProfile(depth=64))
+        self.sonar_pub = self.create_publisher(Range, "/sonar", SONAR_QOS)
         self.odom_pub = self.create_publisher(Odometry, "/odom", SENSOR_QOS)
         self.truth_pub = self.create_publisher(SimTruth, "/sim/truth", SENSOR_QOS)
         self.create_subscription(Twist, "/cmd_vel", self._on_cmd_vel, QoSProfile(depth=10))
@@ -89,9 +93,16 @@ class SimNode(Node):
         self._timer = self.create_timer(period, self._on_timer)
         self._publish_clock()
 
+    def step_externally(self) -> None:
+        """Stop the node's own stepping timer: its owner calls :meth:`advance` instead."""
+        self._timer.cancel()
+        self.paused = True
+
     # ----------------------------------------------------------------- clock
-    def drive_clock(self, clock: ROSClock) -> None:
+    def drive_clock(self, clock: Clock) -> None:
         """Make ``clock`` (another in-process node's) follow simulated time without /clock."""
+        if not isinstance(clock, ROSClock):
+            raise TypeError(f"only a ROS clock can follow simulated time, got {clock!r}")
         self._driven.attach_clock(clock)
         self._set_driven_time()
 
@@ -100,10 +111,10 @@ class SimNode(Node):
         return Time(nanoseconds=round(self.sim.time * 1e9))
 
     def _set_driven_time(self) -> None:
-        self._driven.clock_callback(Clock(clock=seconds_to_time_msg(self.sim.time)))
+        self._driven.clock_callback(ClockMsg(clock=seconds_to_time_msg(self.sim.time)))
 
     def _publish_clock(self) -> None:
-        self.clock_pub.publish(Clock(clock=seconds_to_time_msg(self.sim.time)))
+        self.clock_pub.publish(ClockMsg(clock=seconds_to_time_msg(self.sim.time)))
 
     # ----------------------------------------------------------------- inputs
     def _on_cmd_vel(self, msg: Twist) -> None:

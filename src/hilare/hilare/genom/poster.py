@@ -24,6 +24,15 @@ POSTER_QOS = QoSProfile(
 )
 """The one QoS of every poster, writer and reader alike."""
 
+STREAM_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Sensor and command streams that are not posters (``/odom``, ``/scan``, ``/sim/truth``...):
+reliable so nothing is lost in process, volatile (a late reader waits for the next sample)."""
+
 MsgT = TypeVar("MsgT")
 
 
@@ -82,6 +91,7 @@ class PosterReader(Generic[MsgT]):
         msg_type: type[MsgT],
         on_update: Optional[Callable[[MsgT], None]] = None,
         callback_group: Optional[CallbackGroup] = None,
+        qos: QoSProfile = POSTER_QOS,
     ) -> None:
         self.node = node
         self.msg_type = msg_type
@@ -92,7 +102,7 @@ class PosterReader(Generic[MsgT]):
         self.received = 0
         self.rejected = 0
         self.subscription = node.create_subscription(
-            msg_type, topic, self._receive, POSTER_QOS, callback_group=callback_group
+            msg_type, topic, self._receive, qos, callback_group=callback_group
         )
         self.topic = self.subscription.topic_name
 

@@ -20,7 +20,7 @@ from rclpy.qos import QoSProfile
 from hilare.genom.activity import Activity
 from hilare.genom.config import ModuleConfig, param
 from hilare.genom.module import GenomModule
-from hilare.genom.poster import PosterReader, stamp_seconds
+from hilare.genom.poster import STREAM_QOS, PosterReader, stamp_seconds
 from hilare.genom.reports import Report, ReportCatalog, numbered
 from hilare.genom.runtime import run_node
 from hilare.genom.states import ActivityState
@@ -85,7 +85,8 @@ class LocoModule(GenomModule[LocoConfig]):
         self.v_cmd = 0.0
         self.w_cmd = 0.0
         self.commanding = False
-        self.odom: PosterReader[Odometry] = PosterReader(self, "/odom", Odometry)
+        self.odom: PosterReader[Odometry] = PosterReader(self, "/odom", Odometry,
+                                                         qos=STREAM_QOS)
         self.position_poster = self.add_poster("position", RobotPosition)
         self.cmd_pub = self.create_publisher(Twist, "/cmd_vel", QoSProfile(depth=10))
         self.add_task("control", self.config.period, permanent=self._permanent)

@@ -14,20 +14,17 @@ BELOW, ABOVE, JUMP = 0, 1, 2
 
 
 @dataclass
-class SensorReading:
-    """The last reading of one sensor."""
+class CycleAssembler:
+    """Groups the sensors' readings into firing cycles (one stamp per cycle).
 
-    range: float
-    stamp: float
-
-
-@dataclass
-class RingBuffer:
-    """The latest reading of each of ``count`` sensors and the rejected ones."""
+    The readings of one cycle arrive one message per sensor; a cycle is complete when it has
+    the ``expected`` number of readings or when a reading of a later cycle has arrived.
+    """
 
     count: int
-    readings: dict[int, SensorReading] = field(default_factory=dict)
+    cycles: dict[float, dict[int, float]] = field(default_factory=dict)
     rejected: int = 0
+    skipped_cycles: int = 0
 
     def take(self, index: int, value: float, stamp: float) -> bool:
         """Record sensor ``index`` (1-based); False (counted) for an unknown sensor or a
@@ -35,27 +32,35 @@ class RingBuffer:
         if not 1 <= index <= self.count or math.isnan(value) or value < 0.0:
             self.rejected += 1
             return False
-        self.readings[index] = SensorReading(float(value), stamp)
+        self.cycles.setdefault(stamp, {})[index] = float(value)
         return True
 
-    def acquisition(
-        self, now: float, window: float, enabled: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, Optional[float]]:
-        """Ranges (+inf where nothing fresh), fired flags, and the newest stamp used.
+    def pop_complete(self, expected: int) -> Optional[tuple[float, dict[int, float]]]:
+        """The newest complete cycle (older ones are dropped and counted), or None."""
+        stamps = sorted(self.cycles)
+        complete = [s for k, s in enumerate(stamps)
+                    if len(self.cycles[s]) >= expected or k < len(stamps) - 1]
+        if not complete:
+            return None
+        newest = complete[-1]
+        readings = self.cycles.pop(newest)
+        for stamp in stamps:
+            if stamp < newest:
+                del self.cycles[stamp]
+                self.skipped_cycles += 1
+        return newest, readings
 
-        A reading belongs to this acquisition when its stamp is within ``window`` before
-        ``now``; disabled sensors never count as fired.
-        """
-        ranges = np.full(self.count, np.inf, dtype=np.float64)
-        fired = np.zeros(self.count, dtype=bool)
-        newest: Optional[float] = None
-        for index, reading in self.readings.items():
-            if not enabled[index - 1] or not (now - window < reading.stamp <= now + 1e-9):
-                continue
-            ranges[index - 1] = reading.range
+
+def cycle_arrays(readings: dict[int, float], count: int, enabled: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Ranges (+inf where a sensor did not fire or is disabled) and fired flags."""
+    ranges = np.full(count, np.inf, dtype=np.float64)
+    fired = np.zeros(count, dtype=bool)
+    for index, value in readings.items():
+        if enabled[index - 1]:
+            ranges[index - 1] = value
             fired[index - 1] = True
-            newest = reading.stamp if newest is None else max(newest, reading.stamp)
-        return ranges, fired, newest
+    return ranges, fired
 
 
 def condition_met(

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
-from rclpy.qos import QoSProfile
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.time import Time
 from sensor_msgs.msg import Range
 
@@ -27,13 +27,15 @@ from hilare.genom.runtime import run_node
 from hilare.genom.states import ActivityState
 from hilare.models.robot import load_profile
 from hilare.models.segmentation import segment_sonar_sides
-from hilare.us.core import BELOW, JUMP, RingBuffer, condition_met
+from hilare.us.core import BELOW, JUMP, CycleAssembler, condition_met, cycle_arrays
 from hilare_msgs.action import UsMonitor
 from hilare_msgs.msg import RobotPosition, Segment2D, Segments, UsEchos
 from hilare_msgs.srv import UsSensorGeometry, UsSetMode, UsSetSensor
 
 S = ActivityState
 SENSOR_COUNT = 32
+SONAR_QOS = QoSProfile(depth=64, history=HistoryPolicy.KEEP_ALL)
+"""Matches the ring's publisher: a cycle is 32 messages at once, none may be dropped."""
 STALE_PERIODS = 3
 """A monitor ends with STALE_POSTER after this many periods without an acquisition."""
 
@@ -74,12 +76,13 @@ class UsModule(GenomModule[UsConfig]):
         self.enabled = np.ones(SENSOR_COUNT, dtype=bool)
         self.pulses = np.ones(SENSOR_COUNT, dtype=np.int64)
         self.mode = UsEchos.SIMULT
-        self.buffer = RingBuffer(SENSOR_COUNT)
+        self.buffer = CycleAssembler(SENSOR_COUNT)
+        self.active: Optional[list[int]] = None
         self.last_ranges: Optional[np.ndarray] = None
         self.last_robot: Optional[RobotPosition] = None
         self.last_acquisition_time: Optional[float] = None
         self.acquisitions = 0
-        self.create_subscription(Range, "/sonar", self._on_range, QoSProfile(depth=64))
+        self.create_subscription(Range, "/sonar", self._on_range, SONAR_QOS)
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
         self.hardware = self.create_client(UsSetMode, self.config.hardware_mode_service)
@@ -107,9 +110,11 @@ class UsModule(GenomModule[UsConfig]):
                 f"{self.buffer.rejected} so far", throttle_duration_sec=5.0)
 
     def _acquire(self, now: float) -> None:
-        ranges, fired, newest = self.buffer.acquisition(now, self.config.period, self.enabled)
-        if newest is None:
+        cycle = self.buffer.pop_complete(self.expected_readings())
+        if cycle is None or now - cycle[0] > STALE_PERIODS * self.config.period:
             return  # nothing fresh: the poster ages, readers stop on it
+        newest, readings = cycle
+        ranges, fired = cycle_arrays(readings, SENSOR_COUNT, self.enabled)
         valid = fired & np.isfinite(ranges) & (ranges >= self.model.range_min) & (
             ranges <= self.model.range_max)
         r = np.where(valid, ranges, np.nan)
@@ -139,6 +144,12 @@ class UsModule(GenomModule[UsConfig]):
         self.acquisitions += 1
         if self.config.segmentation:
             self._write_segments(np.where(valid, ranges, np.inf), msg, stamp)
+
+    def expected_readings(self) -> int:
+        """How many sensors fire per cycle in the current mode."""
+        if self.mode == UsEchos.SELECT:
+            return 1
+        return len(self.active) if self.active else SENSOR_COUNT
 
     def _stamp(self, seconds: float) -> Time:
         return Time(nanoseconds=round(seconds * 1e9), clock_type=self.get_clock().clock_type)
@@ -180,6 +191,7 @@ class UsModule(GenomModule[UsConfig]):
                 f"sonar hardware service {self.config.hardware_mode_service} is not available")
         self.hardware.call_async(UsSetMode.Request(mode=request.mode, sensors=active or []))
         self.mode = request.mode
+        self.active = active
         return ReportCatalog.OK
 
     def _set_sensor(self, request: Any, response: Any) -> Report:
