@@ -82,3 +82,71 @@ def test_sonar_and_laser_posters_see_the_walls(run: InProcessSim) -> None:
     assert any(abs(x - 4.5) < 0.05 for x in xs), xs
     box_face = 4.2 - 0.3 - 1.5  # the box's west face in base_link
     assert any(abs(min(s.x1, s.x2) - box_face) < 0.05 for s in laser.segments)
+
+
+def test_track_a_reference_poster_then_stop_when_it_goes_stale(run: InProcessSim) -> None:
+    from hilare.genom.poster import PosterWriter
+    from hilare_msgs.action import LocoTrack
+    from hilare_msgs.msg import Reference
+
+    loco = ModuleClient(run.executive, "loco")
+    truth: list[SimTruth] = []
+    PosterReader(run.executive, "/sim/truth", SimTruth, on_update=truth.append, qos=STREAM_QOS)
+    ref_poster = PosterWriter(run.executive, "/test/ref", Reference)
+    wait_discovery(run, lambda: loco.action_client("track", LocoTrack).server_is_ready())
+    run.run_for(0.2)
+    speed, t0 = 0.2, run.time
+
+    def publish_reference() -> None:
+        t = run.time - t0
+        ref_poster.write(Reference(x=1.5 + speed * t, y=2.5, theta=0.0, v=speed, w=0.0,
+                                   pose_valid=True), stamp=run.sim.sim_time())
+
+    publish_reference()
+    track = loco.send("track", LocoTrack, poster="/test/ref", max_age=0.2)
+    for _ in range(300):  # 3 s of reference at 0.2 m/s
+        publish_reference()
+        run.step()
+    assert not track.final.done()
+    moving = truth[-1]
+    assert moving.v == pytest.approx(speed, abs=0.03)
+    assert moving.x == pytest.approx(1.5 + speed * (run.time - t0), abs=0.08)
+    # the reference stops coming: within max_age plus braking the robot is at rest
+    run.run_until(track.final, 2.0, "the end of the track")
+    reply = track.final.result()
+    assert reply.report.name == "STALE_POSTER" and "/test/ref" in reply.report.message
+    run.run_for(1.0)
+    assert abs(truth[-1].v) < 1e-3 and truth[-1].collisions == 0
+
+
+def test_bad_sensor_data_and_bad_requests_are_reported_not_fatal(run: InProcessSim) -> None:
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import LaserScan, Range
+
+    from hilare.us.node import SONAR_QOS
+
+    scan_pub = run.executive.create_publisher(LaserScan, "/scan", QoSProfile(depth=5))
+    sonar_pub = run.executive.create_publisher(Range, "/sonar", SONAR_QOS)
+    wait_discovery(run, lambda: scan_pub.get_subscription_count() > 0
+                   and sonar_pub.get_subscription_count() > 0)
+    bad_scan = LaserScan(angle_min=-1.0, angle_max=1.0, angle_increment=0.5,
+                         range_min=0.1, range_max=8.0, ranges=[1.0] * 7)  # 5 expected
+    scan_pub.publish(bad_scan)
+    for frame, value in (("sonar_3", math.nan), ("sonar_99", 1.0), ("wheel", 1.0),
+                         ("sonar_4", -2.0)):
+        msg = Range(range=value)
+        msg.header.frame_id = frame
+        sonar_pub.publish(msg)
+    run.run_until(lambda: run.laser.scans_rejected >= 1 and run.us.buffer.rejected >= 4, 2.0,
+                  "the rejections")
+    loco = ModuleClient(run.executive, "loco")
+    bad_move = loco.send("move", LocoMotion, distance=math.nan)
+    bad_arc = loco.send("arc", LocoMotion, angle=1.0, radius=0.0)
+    run.run_until(lambda: bad_move.final.done() and bad_arc.final.done(), 5.0, "the refusals")
+    assert bad_move.final.result().report.name == "INVALID_PARAMETER"
+    assert "radius" in bad_arc.final.result().report.message
+    # and everything still works
+    good = loco.send("turn", LocoMotion, angle=0.5)
+    run.run_until(good.final, 10.0, "a good turn")
+    assert good.final.result().ok
+    assert run.laser.scans_segmented > 0
