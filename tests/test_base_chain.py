@@ -150,3 +150,37 @@ def test_bad_sensor_data_and_bad_requests_are_reported_not_fatal(run: InProcessS
     run.run_until(good.final, 10.0, "a good turn")
     assert good.final.result().ok
     assert run.laser.scans_segmented > 0
+
+
+def test_us_vir_sees_the_map_but_not_the_unknown_box(run: InProcessSim) -> None:
+    from hilare.us_vir.node import UsVirModule
+    from hilare_msgs.srv import UsVirObstacle, UsVirSetMode
+
+    run.add(UsVirModule)
+    real = PosterReader(run.executive, "/us/echos", UsEchos)
+    virtual = PosterReader(run.executive, "/us_vir/echos", UsEchos)
+    run.run_until(lambda: real.value is not None and virtual.value is not None, 2.0, "echos")
+    run.run_for(0.2)
+    front = [26, 27, 28, 29, 30, 31, 0, 1]  # sensors 27..32, 1, 2
+    real_front = np.asarray(real.value.ranges)[front]
+    virtual_front = np.asarray(virtual.value.ranges)[front]
+    # the unknown box's west face is 4.2 - 0.3 - 1.5 - 0.45 = 1.95 m ahead of the front face
+    assert np.any(np.abs(real_front - 1.95) < 0.1), real_front
+    assert np.all(np.isinf(virtual_front)), virtual_front  # the east wall is beyond 4 m
+    sides = np.asarray(virtual.value.ranges)[2:10]
+    assert np.allclose(sides, 2.125, atol=0.01)  # the map's north wall, noise-free
+    us_vir = ModuleClient(run.executive, "us_vir")
+    added = us_vir.call("add_obstacle", UsVirObstacle, add=True, name="corridor",
+                        x=[3.0, 3.0], y=[0.0, 5.0])
+    run.run_until(added, 2.0, "add_obstacle reply")
+    assert added.result().report.name == "OK"
+    bitmap = us_vir.call("set_mode", UsVirSetMode, mode=UsVirSetMode.Request.BITMAP,
+                         resolution=0.05)
+    run.run_until(bitmap, 2.0, "set_mode reply")
+    assert bitmap.result().report.name == "OK"
+    run.run_for(0.2)
+    virtual_front = np.asarray(virtual.value.ranges)[front]
+    assert np.allclose(virtual_front, 1.05, atol=0.075), virtual_front  # 1.5 cells
+    bad = us_vir.call("add_obstacle", UsVirObstacle, add=True, name="x", x=[1.0], y=[1.0, 2.0])
+    run.run_until(bad, 2.0, "refusal")
+    assert bad.result().report.name == "INVALID_PARAMETER"

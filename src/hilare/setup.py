@@ -26,6 +26,7 @@ setup(
             "loco = hilare.loco.node:main",
             "us = hilare.us.node:main",
             "laser = hilare.laser.node:main",
+            "us_vir = hilare.us_vir.node:main",
             "hilare = hilare.cli:main",
         ],
     },
