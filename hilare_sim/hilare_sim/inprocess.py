@@ -26,6 +26,10 @@ DELIVERY_WAIT = 0.0005
 """[s] of wall time a step waits for messages still in DDS after the last ready callback:
 delivery between nodes is asynchronous even in one process (about 0.1-0.4 ms here), and a
 step that does not wait for it lets the simulation outrun its own sensor streams."""
+SENSOR_DELIVERY_WAIT = 0.005
+"""[s] the same after a step that published sensor data: a sonar cycle is 32 messages, which
+rclpy takes about 7 ms to deliver and process here, arriving with gaps of over a
+millisecond."""
 
 
 class InProcessSim:
@@ -77,8 +81,8 @@ class InProcessSim:
     def step(self, steps: int = 1) -> None:
         """Advance the simulation by ``steps`` physics steps, letting every node react."""
         for _ in range(steps):
-            self.sim.advance()
-            self.spin_idle()
+            sent = self.sim.advance()
+            self.spin_idle(SENSOR_DELIVERY_WAIT if sent else DELIVERY_WAIT)
 
     def run_for(self, seconds: float) -> None:
         """Advance by ``seconds`` of simulated time."""

@@ -148,8 +148,10 @@ class SimNode(Node):
                 return
         self.advance()
 
-    def advance(self, steps: int = 1) -> None:
-        """Run ``steps`` physics steps and publish what is due after each."""
+    def advance(self, steps: int = 1) -> int:
+        """Run ``steps`` physics steps and publish what is due after each; returns how many
+        sensor messages (scans and sonar readings) went out."""
+        sent = 0
         for _ in range(steps):
             result = self.sim.step()
             self._set_driven_time()
@@ -160,9 +162,11 @@ class SimNode(Node):
             if result.truth_due:
                 self._publish_truth(stamp, result.cmd_stale)
             if result.sonar_due:
-                self._publish_sonars(stamp)
+                sent += self._publish_sonars(stamp)
             if result.laser_due:
                 self._publish_scan(stamp)
+                sent += 1
+        return sent
 
     def _publish_scan(self, stamp: Any) -> None:
         spec = self.profile.laser
@@ -179,12 +183,14 @@ class SimNode(Node):
         msg.ranges = self.sim.scan().tolist()
         self.scan_pub.publish(msg)
 
-    def _publish_sonars(self, stamp: Any) -> None:
+    def _publish_sonars(self, stamp: Any) -> int:
         reading = self.sim.fire_sonars()
         model = self.profile.sonar_model
+        sent = 0
         for pos in range(len(reading.indices)):
             if not reading.fired[pos]:
                 continue
+            sent += 1
             msg = Range()
             msg.header.stamp = stamp
             msg.header.frame_id = f"sonar_{int(reading.indices[pos])}"
@@ -194,6 +200,7 @@ class SimNode(Node):
             msg.max_range = float(model.range_max)
             msg.range = float(reading.ranges[pos])
             self.sonar_pub.publish(msg)
+        return sent
 
     def _publish_odom(self, stamp: Any) -> None:
         pose = self.sim.odometry_pose()

@@ -18,6 +18,29 @@ def _demo_framework(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def _scenario_run(args: argparse.Namespace) -> int:
+    from hilare.testing import isolate_ros_environment
+
+    try:
+        from hilare_sim.scenario import run_scenario
+        from hilare_sim.scenario_spec import ScenarioError, load_scenario
+    except ImportError as exc:
+        print(f"error: the scenario runner needs the hilare_sim package: {exc}", file=sys.stderr)
+        return 2
+    isolate_ros_environment()
+    failed = 0
+    for path in args.files:
+        try:
+            scenario = load_scenario(path)
+        except ScenarioError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        result = run_scenario(scenario, printer=print if args.verbose else None)
+        print(result.report())
+        failed += not result.passed
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hilare``."""
     parser = argparse.ArgumentParser(
@@ -39,6 +62,17 @@ def build_parser() -> argparse.ArgumentParser:
         "current ROS_DOMAIN_ID instead of starting one",
     )
     demo.set_defaults(run=_demo_framework)
+    scenario = commands.add_parser("scenario", help="scenario files (ARCHITECTURE §6)")
+    scenario_commands = scenario.add_subparsers(dest="scenario_command", required=True,
+                                                metavar="ACTION")
+    run = scenario_commands.add_parser(
+        "run", help="run scenario files in process and check their expectations",
+        description="Start the simulator and the scenario's modules in one process on "
+        "simulated time, play the request script, check the expectations, print a report. "
+        "Exit code 1 when a scenario fails, 2 when a file is malformed.")
+    run.add_argument("files", nargs="+", help="scenario YAML files")
+    run.add_argument("-v", "--verbose", action="store_true", help="print each step as it ends")
+    run.set_defaults(run=_scenario_run)
     return parser
 
 

@@ -165,6 +165,11 @@ class ModuleClient:
         """Read the module's poster ``/<module>/<poster>``."""
         return PosterReader(self.node, self._name(poster), msg_type)
 
+    def servers_ready(self) -> bool:
+        """True when every client made so far sees its server (non-blocking)."""
+        return all(a.server_is_ready() for a in self._actions.values()) and all(
+            s.service_is_ready() for s in self._services.values())
+
     def wait_for_servers(self, timeout_sec: float = 10.0) -> bool:
         """Wait (outside callbacks) until every client made so far sees its server."""
         deadline = time.monotonic() + timeout_sec

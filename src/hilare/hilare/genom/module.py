@@ -93,6 +93,7 @@ class GenomModule(Node, Generic[ConfigT]):
         self._action_types: dict[str, Any] = {}
         self._servers: list[ActionServer] = []
         self._links: dict[bytes, _GoalLink] = {}
+        self._service_types: dict[str, Any] = {}
         self._control_dirty = True
         self._param_infos: dict[str, ParamInfo] = {}
         self.config: ConfigT = self._declare_config()
@@ -238,6 +239,7 @@ class GenomModule(Node, Generic[ConfigT]):
     ) -> None:
         """Declare a control request: service ``~/<name>``; ``handler(request, response)``
         fills the outputs and returns the report put in ``response.report``."""
+        self._service_types[name] = srv_type
 
         def serve(request: Any, response: Any) -> Any:
             with self._lock:
@@ -315,6 +317,19 @@ class GenomModule(Node, Generic[ConfigT]):
         )
         self._servers.append(server)
         return spec
+
+    def request_type(self, name: str) -> tuple[str, Any]:
+        """``("execution", action type)`` or ``("control", service type)`` of request ``name``.
+
+        Raises:
+            KeyError: the module has no such request (the message lists those it has).
+        """
+        if name in self._action_types:
+            return "execution", self._action_types[name]
+        if name in self._service_types:
+            return "control", self._service_types[name]
+        known = sorted([*self._action_types, *self._service_types, "abort"])
+        raise KeyError(f"{self.module} has no request {name!r}; it has {', '.join(known)}")
 
     # ------------------------------------------------------------------ actions
     def _accepted(self, request: str, goal_handle: ServerGoalHandle) -> None:

@@ -109,6 +109,8 @@ class ElementaryMotion:
     ANGLE_TOLERANCE = 0.005      # [rad]
     STOPPED_SPEED = 0.02         # [m/s] and [rad/s]
     HEADING_GAIN = 2.0           # [1/s] heading hold during a move
+    BRAKING_FRACTION = 0.8       # plan braking at 80 % of the deceleration limit: the margin
+    #                              absorbs the command and odometry delays (no overshoot)
 
     def __init__(
         self,
@@ -151,9 +153,10 @@ class ElementaryMotion:
         self.turned += wrap_angle(pose.theta - self._last_theta)
         self._last_theta = pose.theta
         lim = self.limits
+        brake = self.BRAKING_FRACTION
         if self.kind == "turn":
             left = self.angle - self.turned
-            w_cmd = math.copysign(braking_speed(abs(left), lim.w_max, lim.alpha_max), left)
+            w_cmd = math.copysign(braking_speed(abs(left), lim.w_max, brake * lim.alpha_max), left)
             v_cmd = 0.0
             total, rest = abs(self.angle), abs(left)
             at_target = rest <= self.ANGLE_TOLERANCE
@@ -162,7 +165,7 @@ class ElementaryMotion:
             heading = (math.cos(self.start.theta), math.sin(self.start.theta))
             self.travelled = dx * heading[0] + dy * heading[1]
             left = self.distance - self.travelled
-            v_cmd = math.copysign(braking_speed(abs(left), lim.v_max, lim.a_max), left)
+            v_cmd = math.copysign(braking_speed(abs(left), lim.v_max, brake * lim.a_max), left)
             w_cmd = self.HEADING_GAIN * wrap_angle(self.start.theta - pose.theta)
             total, rest = abs(self.distance), abs(left)
             at_target = rest <= self.POSITION_TOLERANCE
@@ -171,7 +174,7 @@ class ElementaryMotion:
             # both the angular and the linear limits bound the angular rate on an arc
             w_limit = min(lim.w_max, lim.v_max / self.radius)
             alpha = min(lim.alpha_max, lim.a_max / self.radius)
-            w_cmd = math.copysign(braking_speed(abs(left), w_limit, alpha), left)
+            w_cmd = math.copysign(braking_speed(abs(left), w_limit, brake * alpha), left)
             v_cmd = abs(w_cmd) * self.radius
             self.travelled = abs(self.turned) * self.radius
             total, rest = abs(self.angle), abs(left)

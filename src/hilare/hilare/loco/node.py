@@ -171,14 +171,14 @@ class LocoModule(GenomModule[LocoConfig]):
         if current is None:
             return self._stop_with(act, ReportCatalog.STALE_POSTER.with_message(
                 f"/odom older than {self.config.odom_timeout} s"))
-        pose, v, w = current
+        pose = current[0]
         reader: PosterReader[Reference] = act.data.reader
         age = reader.age(act.now)
         act.feedback.reference_age = age if math.isfinite(age) else -1.0
         ref = reader.value
         if ref is None or age > act.goal.max_age:
             if ref is None and act.elapsed <= act.goal.max_age:
-                self._command(*saturate(0.0, 0.0, v, w, self.limits, self.config.period))
+                self._command(*self._limited(0.0, 0.0))
                 return S.EXEC  # give the reference time to come
             what = "absent" if ref is None else f"{age:.3f} s old"
             return self._stop_with(act, ReportCatalog.STALE_POSTER.with_message(
@@ -206,8 +206,13 @@ class LocoModule(GenomModule[LocoConfig]):
             if ref.last:
                 return S.END
         act.progress()
-        self._command(*saturate(v_cmd, w_cmd, v, w, self.limits, self.config.period))
+        self._command(*self._limited(v_cmd, w_cmd))
         return S.EXEC
+
+    def _limited(self, v_cmd: float, w_cmd: float) -> tuple[float, float]:
+        """Saturate relative to the last command sent, not to the measured speeds: those lag
+        by the odometry period and a second limiter would halve the accelerations."""
+        return saturate(v_cmd, w_cmd, self.v_cmd, self.w_cmd, self.limits, self.config.period)
 
     def _stop_with(self, act: Activity, report: Report) -> ActivityState:
         act.report = report
@@ -244,12 +249,12 @@ class LocoModule(GenomModule[LocoConfig]):
                 f"/odom older than {self.config.odom_timeout} s"))
         pose, v, w = current
         motion: ElementaryMotion = act.data.motion
-        progress = motion.step(pose, v, w, self.config.period)
+        progress = motion.step(pose, self.v_cmd, self.w_cmd, self.config.period)
         act.feedback.remaining = progress.remaining
         act.output.travelled = motion.travelled
         act.output.turned = motion.turned
         act.progress()
-        if progress.done:
+        if progress.done and abs(v) <= motion.STOPPED_SPEED and abs(w) <= motion.STOPPED_SPEED:
             self._command(0.0, 0.0)
             act.output.final_position = self.position_poster.last or RobotPosition()
             return S.ETHER
@@ -263,7 +268,7 @@ class LocoModule(GenomModule[LocoConfig]):
             self._command(0.0, 0.0)
             return S.ETHER
         _, v, w = current
-        v_out, w_out, at_rest = stop_step(v, w, self.limits, self.config.period)
+        v_out, w_out, at_rest = stop_step(self.v_cmd, self.w_cmd, self.limits, self.config.period)
         self._command(v_out, w_out)
         if hasattr(act.feedback, "speed"):
             act.feedback.speed = abs(v)

@@ -28,8 +28,10 @@ class CycleAssembler:
 
     def take(self, index: int, value: float, stamp: float) -> bool:
         """Record sensor ``index`` (1-based); False (counted) for an unknown sensor or a
-        negative or NaN range. ±inf are valid REP-117 values."""
-        if not 1 <= index <= self.count or math.isnan(value) or value < 0.0:
+        NaN or negative finite range. ±inf are valid REP-117 values (beyond range_max,
+        below range_min)."""
+        if not 1 <= index <= self.count or math.isnan(value) or (
+                math.isfinite(value) and value < 0.0):
             self.rejected += 1
             return False
         self.cycles.setdefault(stamp, {})[index] = float(value)

@@ -36,8 +36,9 @@ S = ActivityState
 SENSOR_COUNT = 32
 SONAR_QOS = QoSProfile(depth=64, history=HistoryPolicy.KEEP_ALL)
 """Matches the ring's publisher: a cycle is 32 messages at once, none may be dropped."""
-STALE_PERIODS = 3
-"""A monitor ends with STALE_POSTER after this many periods without an acquisition."""
+STALE_PERIODS = 5
+"""A monitor ends with STALE_POSTER after this many periods without an acquisition (in the
+in-process fast mode a sonar cycle can reach US a period or two late under load)."""
 
 
 class UsReports(ReportCatalog, module_number=3):

@@ -1,0 +1,273 @@
+"""The scenario runner: plays the executive over the simulator and the modules, in process.
+
+``hilare scenario run FILE`` parses the file (:mod:`hilare_sim.scenario_spec`), starts the
+simulator and the modules in one process on simulated time, sends the script's requests,
+checks every expectation and prints a report; the exit code is non-zero on any failure.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from rclpy.parameter import Parameter
+
+from hilare.genom.client import ExecHandle, ModuleClient
+from hilare.genom.module import GenomModule
+from hilare.genom.poster import STREAM_QOS, PosterReader
+from hilare.laser.node import LaserModule
+from hilare.loco.node import LocoModule
+from hilare.models.geometry import wrap_angle
+from hilare.us.node import UsModule
+from hilare.us_vir.node import UsVirModule
+from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
+from hilare_sim.inprocess import InProcessSim
+from hilare_sim.scenario_spec import Scenario, ScenarioError, Step
+
+MODULES: dict[str, type[GenomModule[Any]]] = {
+    "loco": LocoModule, "us": UsModule, "laser": LaserModule, "us_vir": UsVirModule,
+}
+POSTER_TYPES: dict[str, Any] = {
+    "/loco/position": RobotPosition, "/us/echos": UsEchos, "/us/segments": Segments,
+    "/laser/segments": Segments, "/us_vir/echos": UsEchos,
+}
+DISCOVERY_TIMEOUT = 10.0  # [s] of wall time for the modules' servers to be seen
+
+
+@dataclass
+class StepOutcome:
+    """What one script step gave."""
+
+    label: str
+    ok: bool
+    report: str
+    detail: str
+    started: float
+    ended: float
+
+
+@dataclass
+class Check:
+    """One expectation and its verdict."""
+
+    name: str
+    ok: bool
+    detail: str
+
+
+@dataclass
+class ScenarioResult:
+    """Everything a run established."""
+
+    scenario: Scenario
+    steps: list[StepOutcome] = field(default_factory=list)
+    checks: list[Check] = field(default_factory=list)
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+
+    @property
+    def passed(self) -> bool:
+        """Every step and every check succeeded."""
+        return all(s.ok for s in self.steps) and all(c.ok for c in self.checks)
+
+    def report(self) -> str:
+        """A readable report."""
+        lines = [f"scenario {self.scenario.name} ({self.scenario.source})"]
+        if self.scenario.description:
+            lines.append(f"  {self.scenario.description}")
+        lines.append("  steps:")
+        for s in self.steps:
+            mark = "ok " if s.ok else "FAIL"
+            lines.append(f"    [{mark}] t={s.started:7.2f}..{s.ended:7.2f} s  {s.label}: "
+                         f"{s.report}{' - ' + s.detail if s.detail else ''}")
+        lines.append("  expectations:")
+        for c in self.checks:
+            lines.append(f"    [{'ok ' if c.ok else 'FAIL'}] {c.name}: {c.detail}")
+        factor = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+        lines.append(f"  {'PASSED' if self.passed else 'FAILED'} in {self.sim_time:.2f} s of "
+                     f"simulated time, {self.wall_time:.2f} s of wall time ({factor:.1f}x)")
+        return "\n".join(lines)
+
+
+def _coerce(msg_type: Any, args: dict[str, Any]) -> Any:
+    """A message of ``msg_type`` from YAML values (ints where floats are expected...)."""
+    fields = msg_type.get_fields_and_field_types()
+    unknown = sorted(set(args) - set(fields))
+    if unknown:
+        raise ScenarioError(f"{msg_type.__name__} has no field(s) {', '.join(unknown)}; "
+                            f"fields: {', '.join(fields)}")
+    values: dict[str, Any] = {}
+    for name, given in args.items():
+        kind = fields[name]
+        if kind in ("double", "float") and isinstance(given, int) and not isinstance(given, bool):
+            values[name] = float(given)
+        else:
+            values[name] = given
+    try:
+        return msg_type(**values)
+    except (AssertionError, TypeError, ValueError) as exc:
+        raise ScenarioError(f"{msg_type.__name__}: {exc}") from exc
+
+
+class _Recorder:
+    """Ground truth and poster activity during the run."""
+
+    def __init__(self, run: InProcessSim, posters: tuple[str, ...]) -> None:
+        self.truth: list[SimTruth] = []
+        self.min_clearance = math.inf
+        self.readers = {
+            topic: PosterReader(run.executive, topic, POSTER_TYPES[topic])
+            for topic in posters if topic in POSTER_TYPES
+        }
+        self.unknown_posters = [p for p in posters if p not in POSTER_TYPES]
+        PosterReader(run.executive, "/sim/truth", SimTruth, on_update=self._truth,
+                     qos=STREAM_QOS)
+        self.position = PosterReader(run.executive, "/loco/position", RobotPosition)
+
+    def _truth(self, msg: SimTruth) -> None:
+        self.truth.append(msg)
+        self.min_clearance = min(self.min_clearance, msg.clearance)
+
+
+def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None
+                 ) -> ScenarioResult:
+    """Run ``scenario`` in process and check it."""
+    say = printer or (lambda _line: None)
+    result = ScenarioResult(scenario)
+    began = time.monotonic()
+    x, y, theta = scenario.start
+    run = InProcessSim(world=scenario.world, profile=scenario.profile, start_x=x, start_y=y,
+                       start_theta=theta, seed=scenario.seed)
+    try:
+        modules: dict[str, GenomModule[Any]] = {}
+        for name in scenario.modules:
+            overrides = {"profile": scenario.profile, **scenario.parameters.get(name, {})}
+            if name == "us_vir":
+                overrides.setdefault("map", scenario.map)
+            params = [Parameter(k, value=v) for k, v in overrides.items()]
+            modules[name] = run.add(MODULES[name], parameter_overrides=params)
+        clients = {name: ModuleClient(run.executive, name) for name in modules}
+        recorder = _Recorder(run, scenario.expect.posters_written)
+        _prepare_clients(scenario, modules, clients)
+        run.harness.wait(lambda: all(c.servers_ready() for c in clients.values()),
+                         DISCOVERY_TIMEOUT, "the modules' servers")
+        run.run_for(0.2)  # first sensor data and positions
+        handles: dict[str, ExecHandle] = {}
+        for step in scenario.script:
+            outcome = _play(step, run, modules, clients, handles)
+            result.steps.append(outcome)
+            say(f"  t={outcome.ended:7.2f} s  {outcome.label}: {outcome.report}")
+        run.run_for(0.2)
+        result.sim_time = run.time
+        result.checks = _check(scenario, run, recorder)
+    finally:
+        run.close()
+        result.wall_time = time.monotonic() - began
+    return result
+
+
+def _prepare_clients(scenario: Scenario, modules: dict[str, GenomModule[Any]],
+                     clients: dict[str, ModuleClient]) -> None:
+    """Create every client the script needs up front, so discovery happens once."""
+    for step in scenario.script:
+        if step.kind != "request":
+            continue
+        try:
+            kind, msg_type = modules[step.module].request_type(step.request)
+        except KeyError:
+            continue  # reported when the step is played
+        if kind == "execution":
+            clients[step.module].action_client(step.request, msg_type)
+        else:
+            clients[step.module].service_client(step.request, msg_type)
+
+
+def _play(step: Step, run: InProcessSim, modules: dict[str, GenomModule[Any]],
+          clients: dict[str, ModuleClient], handles: dict[str, ExecHandle]) -> StepOutcome:
+    started = run.time
+    if step.kind == "sleep":
+        run.run_for(step.sleep)
+        return StepOutcome(step.label(), True, "-", "", started, run.time)
+    if step.kind == "join":
+        return _final(step, run, handles[step.join], started)
+    try:
+        kind, msg_type = modules[step.module].request_type(step.request)
+        if kind == "execution":
+            handle = clients[step.module].send(step.request, msg_type,
+                                               goal=_coerce(msg_type.Goal, step.args))
+            if step.id:
+                handles[step.id] = handle
+            if not step.wait:
+                return StepOutcome(step.label(), True, "sent", "", started, run.time)
+            return _final(step, run, handle, started)
+        future = clients[step.module].call(step.request, msg_type,
+                                           req=_coerce(msg_type.Request, step.args))
+        run.run_until(future, step.timeout, f"the reply of {step.label()}")
+        report = future.result().report
+        return _verdict(step, report.name, report.message, started, run.time)
+    except (KeyError, ScenarioError, AssertionError) as exc:
+        return StepOutcome(step.label(), False, "ERROR", str(exc).strip("'\""), started,
+                           run.time)
+
+
+def _final(step: Step, run: InProcessSim, handle: ExecHandle, started: float) -> StepOutcome:
+    try:
+        run.run_until(handle.final, step.timeout, f"the final reply of {step.label()}")
+    except AssertionError as exc:
+        return StepOutcome(step.label(), False, "TIMEOUT", str(exc), started, run.time)
+    reply = handle.final.result()
+    return _verdict(step, reply.report.name, reply.report.message, started, run.time)
+
+
+def _verdict(step: Step, name: str, message: str, started: float, ended: float) -> StepOutcome:
+    ok = step.expect is None or name == step.expect
+    detail = message if ok else f"expected {step.expect}; {message}"
+    return StepOutcome(step.label(), ok, name, detail, started, ended)
+
+
+def _check(scenario: Scenario, run: InProcessSim, rec: _Recorder) -> list[Check]:
+    exp = scenario.expect
+    checks: list[Check] = []
+    truth = rec.truth[-1] if rec.truth else None
+    if exp.time_max is not None:
+        checks.append(Check("time", run.time <= exp.time_max,
+                            f"{run.time:.2f} s (max {exp.time_max:g} s)"))
+    collisions = truth.collisions if truth else 0
+    if exp.no_collision:
+        checks.append(Check("no collision", collisions == 0, f"{collisions} collision(s)"))
+    if exp.min_clearance is not None:
+        checks.append(Check("clearance", rec.min_clearance >= exp.min_clearance,
+                            f"min {rec.min_clearance:.3f} m (at least {exp.min_clearance:g} m)"))
+    if exp.end_pose is not None:
+        if truth is None:
+            checks.append(Check("end pose", False, "no ground truth received"))
+        else:
+            end = exp.end_pose
+            error = math.hypot(truth.x - end.x, truth.y - end.y)
+            ok = error <= end.tolerance
+            detail = f"({truth.x:.3f}, {truth.y:.3f}, {truth.theta:.3f}), {error:.3f} m off"
+            if end.theta is not None:
+                dtheta = abs(wrap_angle(truth.theta - end.theta))
+                ok = ok and dtheta <= end.angle_tolerance
+                detail += f", {dtheta:.3f} rad off"
+            checks.append(Check("end pose", ok, detail))
+    if exp.odometry_error_max is not None:
+        odo = rec.position.value
+        if truth is None or odo is None:
+            checks.append(Check("odometry", False, "no position or ground truth"))
+        else:
+            error = math.hypot(odo.x - truth.x, odo.y - truth.y)
+            checks.append(Check("odometry", error <= exp.odometry_error_max,
+                                f"{error:.4f} m from the truth (max {exp.odometry_error_max:g})"))
+    for topic in exp.posters_written:
+        reader = rec.readers.get(topic)
+        if reader is None:
+            checks.append(Check(f"poster {topic}", False,
+                                f"unknown poster; known: {', '.join(POSTER_TYPES)}"))
+        else:
+            checks.append(Check(f"poster {topic}", reader.received > 0,
+                                f"{reader.received} update(s)"))
+    return checks

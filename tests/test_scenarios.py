@@ -1,0 +1,59 @@
+"""The scenario runner on the shipped scenarios, and on files that must fail."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from hilare_sim.scenario import run_scenario
+from hilare_sim.scenario_spec import ScenarioError, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "hilare" / "scenarios"
+
+
+@pytest.mark.parametrize("name", ["elementary_motions", "sensor_views"])
+def test_shipped_scenarios_pass(name: str) -> None:
+    result = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
+    assert result.passed, result.report()
+    assert result.steps and result.checks
+
+
+def test_a_violated_expectation_fails_the_scenario() -> None:
+    scenario = load_scenario({
+        "name": "wrong_end", "world": "empty_room", "start": {"x": 1.0, "y": 1.2},
+        "modules": ["loco"],
+        "script": [{"module": "loco", "request": "move", "args": {"distance": 0.3},
+                    "timeout": 10}],
+        "expect": {"end_pose": {"x": 2.0, "y": 1.2, "tolerance": 0.05}},
+    })
+    result = run_scenario(scenario)
+    assert not result.passed
+    end = next(c for c in result.checks if c.name == "end pose")
+    assert not end.ok and "0.69" in end.detail  # 1.3 reached, 2.0 expected
+    assert "FAILED" in result.report()
+
+
+def test_unknown_request_and_bad_arguments_fail_the_step_with_a_reason() -> None:
+    scenario = load_scenario({
+        "world": "empty_room", "start": {"x": 1.0, "y": 1.2}, "modules": ["loco"],
+        "script": [{"module": "loco", "request": "fly", "args": {}},
+                   {"module": "loco", "request": "move", "args": {"speed": 3}}],
+    })
+    result = run_scenario(scenario)
+    fly, move = result.steps
+    assert not fly.ok and "has no request 'fly'" in fly.detail and "move" in fly.detail
+    assert not move.ok and "no field(s) speed" in move.detail
+
+
+@pytest.mark.parametrize(("data", "message"), [
+    ({"script": [{"sleep": 1}]}, "missing key 'world'"),
+    ({"world": "empty_room", "script": []}, "non-empty list"),
+    ({"world": "empty_room", "modules": ["warp"], "script": [{"sleep": 1}]}, "unknown module"),
+    ({"world": "empty_room", "script": [{"join": "nobody"}]}, "names no earlier step"),
+    ({"world": "empty_room", "script": [{"sleep": -1}]}, ">= 0"),
+    ({"world": "empty_room", "colour": 1, "script": [{"sleep": 1}]}, "unknown key"),
+])
+def test_malformed_scenarios_are_refused_with_a_clear_message(data: dict, message: str) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(data)
