@@ -57,3 +57,8 @@ def test_unknown_request_and_bad_arguments_fail_the_step_with_a_reason() -> None
 def test_malformed_scenarios_are_refused_with_a_clear_message(data: dict, message: str) -> None:
     with pytest.raises(ScenarioError, match=message):
         load_scenario(data)
+
+
+def test_the_same_scenario_with_every_node_in_its_own_process() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), processes=True)
+    assert result.passed, result.report()

@@ -11,9 +11,11 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, Optional, Protocol
 
+from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from hilare.genom.client import ExecHandle, ModuleClient
 from hilare.genom.module import GenomModule
@@ -25,7 +27,8 @@ from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
 from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
 from hilare_sim.inprocess import InProcessSim
-from hilare_sim.scenario_spec import Scenario, ScenarioError, Step
+from hilare_sim.processes import ProcessRuntime
+from hilare_sim.scenario_spec import Scenario, ScenarioError, Step, module_parameters
 
 MODULES: dict[str, type[GenomModule[Any]]] = {
     "loco": LocoModule, "us": UsModule, "laser": LaserModule, "us_vir": UsVirModule,
@@ -115,111 +118,177 @@ def _coerce(msg_type: Any, args: dict[str, Any]) -> Any:
 class _Recorder:
     """Ground truth and poster activity during the run."""
 
-    def __init__(self, run: InProcessSim, posters: tuple[str, ...]) -> None:
+    def __init__(self, executive: Node, posters: tuple[str, ...]) -> None:
         self.truth: list[SimTruth] = []
         self.min_clearance = math.inf
         self.readers = {
-            topic: PosterReader(run.executive, topic, POSTER_TYPES[topic])
+            topic: PosterReader(executive, topic, POSTER_TYPES[topic])
             for topic in posters if topic in POSTER_TYPES
         }
-        self.unknown_posters = [p for p in posters if p not in POSTER_TYPES]
-        PosterReader(run.executive, "/sim/truth", SimTruth, on_update=self._truth,
-                     qos=STREAM_QOS)
-        self.position = PosterReader(run.executive, "/loco/position", RobotPosition)
+        PosterReader(executive, "/sim/truth", SimTruth, on_update=self._truth, qos=STREAM_QOS)
+        self.position = PosterReader(executive, "/loco/position", RobotPosition)
 
     def _truth(self, msg: SimTruth) -> None:
         self.truth.append(msg)
         self.min_clearance = min(self.min_clearance, msg.clearance)
 
 
-def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None
-                 ) -> ScenarioResult:
-    """Run ``scenario`` in process and check it."""
+class ScenarioRuntime(Protocol):
+    """What the runner needs of a running suite: in process, or one process per node."""
+
+    executive: Node
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+
+    def run_for(self, seconds: float) -> None:
+        """Let ``seconds`` of simulated time pass."""
+
+    def run_until(self, condition: Future | Callable[[], bool], timeout: float,
+                  what: str = "condition") -> None:
+        """Until the condition holds; AssertionError after ``timeout`` s of simulated time."""
+
+    def wait_wall(self, condition: Callable[[], bool], timeout: float, what: str) -> None:
+        """Spin until the condition holds, in wall time (discovery)."""
+
+    def request_type(self, module: str, request: str) -> tuple[str, Any]:
+        """``("execution", action type)`` or ``("control", service type)``; KeyError if none."""
+
+    def close(self) -> None:
+        """Stop everything."""
+
+
+class InProcessRuntime:
+    """The simulator and the modules in this process, stepped together."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        x, y, theta = scenario.start
+        self.run = InProcessSim(world=scenario.world, profile=scenario.profile, start_x=x,
+                                start_y=y, start_theta=theta, seed=scenario.seed)
+        self.executive = self.run.executive
+        self.modules: dict[str, GenomModule[Any]] = {}
+        for name in scenario.modules:
+            params = [Parameter(k, value=v) for k, v in module_parameters(scenario, name).items()]
+            self.modules[name] = self.run.add(MODULES[name], parameter_overrides=params)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.run.time
+
+    def run_for(self, seconds: float) -> None:
+        """Step ``seconds`` of simulated time."""
+        self.run.run_for(seconds)
+
+    def run_until(self, condition: Future | Callable[[], bool], timeout: float,
+                  what: str = "condition") -> None:
+        """Step until the condition holds."""
+        self.run.run_until(condition, timeout, what)
+
+    def wait_wall(self, condition: Callable[[], bool], timeout: float, what: str) -> None:
+        """Spin without stepping."""
+        self.run.harness.wait(condition, timeout, what)
+
+    def request_type(self, module: str, request: str) -> tuple[str, Any]:
+        """From the module object itself."""
+        return self.modules[module].request_type(request)
+
+    def close(self) -> None:
+        """Destroy the nodes."""
+        self.run.close()
+
+
+def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None,
+                 processes: bool = False) -> ScenarioResult:
+    """Run ``scenario`` (in process, or with each node in its own process) and check it."""
     say = printer or (lambda _line: None)
     result = ScenarioResult(scenario)
     began = time.monotonic()
-    x, y, theta = scenario.start
-    run = InProcessSim(world=scenario.world, profile=scenario.profile, start_x=x, start_y=y,
-                       start_theta=theta, seed=scenario.seed)
+    runtime: ScenarioRuntime
+    if processes:
+        runtime = ProcessRuntime(scenario)
+    else:
+        runtime = InProcessRuntime(scenario)
     try:
-        modules: dict[str, GenomModule[Any]] = {}
-        for name in scenario.modules:
-            overrides = {"profile": scenario.profile, **scenario.parameters.get(name, {})}
-            if name == "us_vir":
-                overrides.setdefault("map", scenario.map)
-            params = [Parameter(k, value=v) for k, v in overrides.items()]
-            modules[name] = run.add(MODULES[name], parameter_overrides=params)
-        clients = {name: ModuleClient(run.executive, name) for name in modules}
-        recorder = _Recorder(run, scenario.expect.posters_written)
-        _prepare_clients(scenario, modules, clients)
-        run.harness.wait(lambda: all(c.servers_ready() for c in clients.values()),
-                         DISCOVERY_TIMEOUT, "the modules' servers")
-        run.run_for(0.2)  # first sensor data and positions
+        clients = {name: ModuleClient(runtime.executive, name) for name in scenario.modules}
+        recorder = _Recorder(runtime.executive, scenario.expect.posters_written)
+        try:
+            runtime.wait_wall(lambda: _prepare_clients(scenario, runtime, clients),
+                              DISCOVERY_TIMEOUT, "the modules' servers")
+        except AssertionError as exc:
+            say(f"  warning: {exc}; the steps concerned will report it")
+        runtime.run_for(0.2)  # first sensor data and positions
+        script_start = runtime.time
         handles: dict[str, ExecHandle] = {}
         for step in scenario.script:
-            outcome = _play(step, run, modules, clients, handles)
+            outcome = _play(step, runtime, clients, handles)
             result.steps.append(outcome)
             say(f"  t={outcome.ended:7.2f} s  {outcome.label}: {outcome.report}")
-        run.run_for(0.2)
-        result.sim_time = run.time
-        result.checks = _check(scenario, run, recorder)
+        runtime.run_for(0.2)
+        result.sim_time = runtime.time
+        result.checks = _check(scenario, runtime.time - script_start, recorder)
     finally:
-        run.close()
+        runtime.close()
         result.wall_time = time.monotonic() - began
     return result
 
 
-def _prepare_clients(scenario: Scenario, modules: dict[str, GenomModule[Any]],
-                     clients: dict[str, ModuleClient]) -> None:
-    """Create every client the script needs up front, so discovery happens once."""
+def _prepare_clients(scenario: Scenario, runtime: ScenarioRuntime,
+                     clients: dict[str, ModuleClient]) -> bool:
+    """Create every client the script needs; True once all of them see their servers."""
+    resolved = True
     for step in scenario.script:
         if step.kind != "request":
             continue
         try:
-            kind, msg_type = modules[step.module].request_type(step.request)
+            kind, msg_type = runtime.request_type(step.module, step.request)
         except KeyError:
-            continue  # reported when the step is played
+            resolved = False  # not discovered yet, or no such request (the step reports it)
+            continue
         if kind == "execution":
             clients[step.module].action_client(step.request, msg_type)
         else:
             clients[step.module].service_client(step.request, msg_type)
+    return resolved and all(c.servers_ready() for c in clients.values())
 
 
-def _play(step: Step, run: InProcessSim, modules: dict[str, GenomModule[Any]],
-          clients: dict[str, ModuleClient], handles: dict[str, ExecHandle]) -> StepOutcome:
-    started = run.time
+def _play(step: Step, runtime: ScenarioRuntime, clients: dict[str, ModuleClient],
+          handles: dict[str, ExecHandle]) -> StepOutcome:
+    started = runtime.time
     if step.kind == "sleep":
-        run.run_for(step.sleep)
-        return StepOutcome(step.label(), True, "-", "", started, run.time)
+        runtime.run_for(step.sleep)
+        return StepOutcome(step.label(), True, "-", "", started, runtime.time)
     if step.kind == "join":
-        return _final(step, run, handles[step.join], started)
+        return _final(step, runtime, handles[step.join], started)
     try:
-        kind, msg_type = modules[step.module].request_type(step.request)
+        kind, msg_type = runtime.request_type(step.module, step.request)
         if kind == "execution":
             handle = clients[step.module].send(step.request, msg_type,
                                                goal=_coerce(msg_type.Goal, step.args))
             if step.id:
                 handles[step.id] = handle
             if not step.wait:
-                return StepOutcome(step.label(), True, "sent", "", started, run.time)
-            return _final(step, run, handle, started)
+                return StepOutcome(step.label(), True, "sent", "", started, runtime.time)
+            return _final(step, runtime, handle, started)
         future = clients[step.module].call(step.request, msg_type,
                                            req=_coerce(msg_type.Request, step.args))
-        run.run_until(future, step.timeout, f"the reply of {step.label()}")
+        runtime.run_until(future, step.timeout, f"the reply of {step.label()}")
         report = future.result().report
-        return _verdict(step, report.name, report.message, started, run.time)
+        return _verdict(step, report.name, report.message, started, runtime.time)
     except (KeyError, ScenarioError, AssertionError) as exc:
         return StepOutcome(step.label(), False, "ERROR", str(exc).strip("'\""), started,
-                           run.time)
+                           runtime.time)
 
 
-def _final(step: Step, run: InProcessSim, handle: ExecHandle, started: float) -> StepOutcome:
+def _final(step: Step, runtime: ScenarioRuntime, handle: ExecHandle, started: float
+           ) -> StepOutcome:
     try:
-        run.run_until(handle.final, step.timeout, f"the final reply of {step.label()}")
+        runtime.run_until(handle.final, step.timeout, f"the final reply of {step.label()}")
     except AssertionError as exc:
-        return StepOutcome(step.label(), False, "TIMEOUT", str(exc), started, run.time)
+        return StepOutcome(step.label(), False, "TIMEOUT", str(exc), started, runtime.time)
     reply = handle.final.result()
-    return _verdict(step, reply.report.name, reply.report.message, started, run.time)
+    return _verdict(step, reply.report.name, reply.report.message, started, runtime.time)
 
 
 def _verdict(step: Step, name: str, message: str, started: float, ended: float) -> StepOutcome:
@@ -228,13 +297,13 @@ def _verdict(step: Step, name: str, message: str, started: float, ended: float) 
     return StepOutcome(step.label(), ok, name, detail, started, ended)
 
 
-def _check(scenario: Scenario, run: InProcessSim, rec: _Recorder) -> list[Check]:
+def _check(scenario: Scenario, script_time: float, rec: _Recorder) -> list[Check]:
     exp = scenario.expect
     checks: list[Check] = []
     truth = rec.truth[-1] if rec.truth else None
     if exp.time_max is not None:
-        checks.append(Check("time", run.time <= exp.time_max,
-                            f"{run.time:.2f} s (max {exp.time_max:g} s)"))
+        checks.append(Check("time", script_time <= exp.time_max,
+                            f"script took {script_time:.2f} s (max {exp.time_max:g} s)"))
     collisions = truth.collisions if truth else 0
     if exp.no_collision:
         checks.append(Check("no collision", collisions == 0, f"{collisions} collision(s)"))

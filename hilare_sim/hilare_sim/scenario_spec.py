@@ -250,3 +250,11 @@ def _expectations(data: dict[str, Any], origin: str) -> Expectations:
         odometry_error_max=optional("odometry_error_max"),
         posters_written=tuple(str(p) for p in data.get("posters_written", ())),
     )
+
+
+def module_parameters(scenario: Scenario, name: str) -> dict[str, Any]:
+    """The parameter overrides of module ``name`` in ``scenario``."""
+    overrides = {"profile": scenario.profile, **scenario.parameters.get(name, {})}
+    if name == "us_vir":
+        overrides.setdefault("map", scenario.map)
+    return overrides

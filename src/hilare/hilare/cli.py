@@ -35,7 +35,8 @@ def _scenario_run(args: argparse.Namespace) -> int:
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        result = run_scenario(scenario, printer=print if args.verbose else None)
+        result = run_scenario(scenario, printer=print if args.verbose else None,
+                              processes=args.processes)
         print(result.report())
         failed += not result.passed
     return 1 if failed else 0
@@ -72,6 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
         "Exit code 1 when a scenario fails, 2 when a file is malformed.")
     run.add_argument("files", nargs="+", help="scenario YAML files")
     run.add_argument("-v", "--verbose", action="store_true", help="print each step as it ends")
+    run.add_argument("--processes", action="store_true",
+                     help="start the simulator and each module in its own process (as on the "
+                     "robot) instead of in this one")
     run.set_defaults(run=_scenario_run)
     return parser
 

@@ -37,12 +37,22 @@ def isolate_ros_environment(seed: Optional[int] = None) -> int:
     return int(chosen)
 
 
+def fresh_domain_id() -> int:
+    """A ROS_DOMAIN_ID other than this process's: for a run whose nodes must not discover
+    anything this process made before (DDS remembers departed participants for a while)."""
+    current = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    return random.Random().choice([d for d in range(1, 102) if d != current])
+
+
 class RosHarness:
     """A private ROS context with one executor; nodes added to it are destroyed on close."""
 
-    def __init__(self, args: Optional[Sequence[str]] = None) -> None:
+    def __init__(
+        self, args: Optional[Sequence[str]] = None, domain_id: Optional[int] = None
+    ) -> None:
         self.context = Context()
-        rclpy.init(args=list(args) if args is not None else None, context=self.context)
+        rclpy.init(args=list(args) if args is not None else None, context=self.context,
+                   domain_id=domain_id)
         self.executor = make_executor(self.context)
         self.nodes: list[Node] = []
 
