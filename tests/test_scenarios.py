@@ -60,5 +60,8 @@ def test_malformed_scenarios_are_refused_with_a_clear_message(data: dict, messag
 
 
 def test_the_same_scenario_with_every_node_in_its_own_process() -> None:
-    result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), processes=True)
+    # in real time: Loco rightly stops on an odometry older than 0.2 s of simulated time, which
+    # a loaded machine can cause when the simulator runs several times faster than real time
+    result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), processes=True,
+                          realtime_factor=1.0)
     assert result.passed, result.report()

@@ -27,7 +27,7 @@ from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
 from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
 from hilare_sim.inprocess import InProcessSim
-from hilare_sim.processes import ProcessRuntime
+from hilare_sim.processes import DEFAULT_REALTIME_FACTOR, ProcessRuntime
 from hilare_sim.scenario_spec import Scenario, ScenarioError, Step, module_parameters
 
 MODULES: dict[str, type[GenomModule[Any]]] = {
@@ -200,14 +200,16 @@ class InProcessRuntime:
 
 
 def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None,
-                 processes: bool = False) -> ScenarioResult:
-    """Run ``scenario`` (in process, or with each node in its own process) and check it."""
+                 processes: bool = False, realtime_factor: float = DEFAULT_REALTIME_FACTOR
+                 ) -> ScenarioResult:
+    """Run ``scenario`` (in process, or with each node in its own process at most
+    ``realtime_factor`` times faster than real time) and check it."""
     say = printer or (lambda _line: None)
     result = ScenarioResult(scenario)
     began = time.monotonic()
     runtime: ScenarioRuntime
     if processes:
-        runtime = ProcessRuntime(scenario)
+        runtime = ProcessRuntime(scenario, realtime_factor)
     else:
         runtime = InProcessRuntime(scenario)
     try:

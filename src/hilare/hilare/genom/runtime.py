@@ -3,9 +3,10 @@
 The executor is the ``SingleThreadedExecutor``, chosen by measurement (BENCHMARKS.md,
 ``scripts/bench_executors.py``, ``scripts/bench_framework.py``): codels never block, so one
 thread suffices. On the rclpy 7.1.6 wheels the ``MultiThreadedExecutor`` fires a 1 kHz timer
-only 60-190 times a second (rclpy issue #1452); the ``EventsExecutor`` is cheaper per message
-but its ``spin()`` fires no timers and cannot be stopped, and it re-runs a pending coroutine
-without pause, so a module with a running activity takes a whole core.
+anywhere from 4.5 to 821 times a second from one run to the next (rclpy issue #1452); the
+``EventsExecutor`` is cheaper per message, but its ``spin()`` fires no timers and cannot be
+stopped, and it re-runs a pending coroutine without pause, so a module serving activities
+uses 55-75 % of a core instead of 10 %.
 ``HILARE_EXECUTOR=events`` selects it anyway (driven by ``spin_once``), for measurements.
 """
 

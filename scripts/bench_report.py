@@ -1,0 +1,816 @@
+#!/usr/bin/env python3
+"""Regenerate BENCHMARKS.md: run the benchmark scripts as child processes, keep their JSON,
+render the tables.
+
+Steps (one after the other, so that they do not load the machine for each other):
+
+1. ``bench_executors.py``: throughput, timer jitter and idle CPU of the rclpy executors
+   (JSON ``executors.json``);
+2. ``bench_framework.py``: the framework against raw rclpy, both executors
+   (``framework.json``);
+3. the official jitter run: ``bench_framework.py --executors single --only jitter`` for
+   ``--jitter-seconds`` 600 (``jitter_10min.json``) and, *at the same time*, the machine's
+   noise floor, ``bench_executors.py --only jitter --jitter-drivers control.sleep`` for as long
+   (``jitter_noise_10min.json``): a plain ``time.sleep`` loop without ROS, which shows how much
+   of the tail the machine adds by itself during the same ten minutes.
+
+The JSON files go to ``--json-dir`` (``benchmarks/`` by default) with ``report_meta.json``
+(machine, commit, load average, runtimes), so that ``--render-only`` re-derives the report
+without measuring again.
+
+Usage::
+
+    scripts/run.sh python scripts/bench_report.py            # full, about 20 min
+    scripts/run.sh python scripts/bench_report.py --quick --output /tmp/BENCHMARKS.quick.md
+    scripts/run.sh python scripts/bench_report.py --render-only   # from benchmarks/*.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import datetime as dt
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+from bench_common import JsonDict, fmt, machine_info, markdown_table, ratio, read_json
+
+REPO = Path(__file__).resolve().parent.parent
+SCRIPTS = REPO / "scripts"
+BENCH_EXECUTORS = SCRIPTS / "bench_executors.py"
+BENCH_FRAMEWORK = SCRIPTS / "bench_framework.py"
+DEFAULT_OUTPUT = REPO / "BENCHMARKS.md"
+DEFAULT_JSON_DIR = REPO / "benchmarks"
+QUICK_JSON_DIR_NAME = "benchmarks.quick"  # next to --output in quick mode
+
+EXECUTORS_JSON = "executors.json"
+FRAMEWORK_JSON = "framework.json"
+LONG_JITTER_JSON = "jitter_10min.json"
+NOISE_JSON = "jitter_noise_10min.json"
+META_JSON = "report_meta.json"
+
+LONG_JITTER_S = 600.0
+QUICK_LONG_JITTER_S = 5.0
+STEP_TIMEOUT_S = 1800.0  # a whole bench script; each of its cases has its own hard timeout
+STEP_TIMEOUT_QUICK_S = 300.0
+LONG_STEP_EXTRA_S = 120.0  # startup and shutdown around the long jitter run
+LOAD_SAMPLE_S = 5.0
+STOP_GRACE_S = 5.0
+
+THROUGHPUT_TARGET_HZ = 1000.0
+THROUGHPUT_LOW_PCT = 90.0  # below this share of the target a driver "cannot keep up"
+FULL_CORE_PCT = 90.0
+JITTER_P99_TARGET_MS = 1.0
+JITTER_MISSED_TARGET = 0
+FRAMEWORK_EXECUTOR = "single"
+EXECUTOR_TITLES = {"single": "SingleThreadedExecutor", "events": "EventsExecutor"}
+NOISE_DRIVER = "control.sleep"
+
+MAKE_FULL = "make bench"
+MAKE_QUICK = "make bench-quick"
+CMD_FULL = "scripts/run.sh python scripts/bench_report.py"
+CMD_QUICK = f"{CMD_FULL} --quick --output /tmp/BENCHMARKS.quick.md"
+CMD_RENDER = f"{CMD_FULL} --render-only"
+
+
+# --- running the steps --------------------------------------------------------------------------
+@dataclass
+class Step:
+    """One child process of the report and how it went."""
+
+    name: str
+    cmd: list[str]
+    json_name: str
+    timeout_s: float
+    rc: Optional[int] = None
+    seconds: Optional[float] = None
+    note: str = ""
+    load: list[float] = field(default_factory=list)
+
+    def as_json(self) -> JsonDict:
+        return {
+            "name": self.name, "cmd": display_cmd(self.cmd), "json": self.json_name,
+            "rc": self.rc, "seconds": self.seconds, "note": self.note,
+            "loadavg_1min": summary(self.load),
+        }
+
+
+def display_cmd(cmd: Sequence[str]) -> str:
+    """The command as a reader would type it (``python`` and repo-relative paths)."""
+    words = ["python" if word == sys.executable else rel(word) for word in cmd]
+    return " ".join(words)
+
+
+def rel(path: Any) -> str:
+    """``path`` relative to the repository when it is inside it."""
+    text = str(path)
+    with contextlib.suppress(ValueError):
+        return str(Path(text).resolve().relative_to(REPO))
+    return text
+
+
+def summary(values: Sequence[float]) -> JsonDict:
+    if not values:
+        return {"n": 0, "min": None, "mean": None, "max": None}
+    return {"n": len(values), "min": min(values), "mean": sum(values) / len(values),
+            "max": max(values)}
+
+
+class LoadSampler:
+    """Samples the 1-minute load average every ``LOAD_SAMPLE_S`` into the running steps."""
+
+    def __init__(self) -> None:
+        self._steps: list[Step] = []
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="loadavg", daemon=True)
+
+    def __enter__(self) -> LoadSampler:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def track(self, steps: Sequence[Step]) -> None:
+        with self._lock:
+            self._steps = list(steps)
+
+    def _run(self) -> None:
+        while not self._stop.wait(LOAD_SAMPLE_S):
+            load = os.getloadavg()[0]
+            with self._lock:
+                for step in self._steps:
+                    step.load.append(load)
+
+
+def run_steps(steps: Sequence[Step], sampler: LoadSampler, log_dir: Path) -> None:
+    """Run ``steps`` at the same time (one step: output on our stdout; several: to log files,
+    printed once they end), each with its hard timeout."""
+    sampler.track(steps)
+    logs: list[Optional[Path]] = []
+    procs: list[subprocess.Popen] = []
+    started = time.monotonic()
+    for step in steps:
+        print(f"[report] {step.name}: {display_cmd(step.cmd)}", flush=True)
+        log = log_dir / f"{step.name}.log" if len(steps) > 1 else None
+        logs.append(log)
+        out = log.open("wb") if log is not None else None
+        try:
+            procs.append(subprocess.Popen(step.cmd, cwd=REPO, stdout=out, stderr=out,
+                                          start_new_session=True))
+        finally:
+            if out is not None:
+                out.close()
+    for step, proc, log in zip(steps, procs, logs, strict=True):
+        remaining = step.timeout_s - (time.monotonic() - started)
+        try:
+            step.rc = proc.wait(timeout=max(0.0, remaining))
+        except subprocess.TimeoutExpired:
+            kill_group(proc)
+            step.rc = proc.returncode
+            step.note = f"killed after {step.timeout_s:.0f} s"
+        step.seconds = round(time.monotonic() - started, 1)
+        if log is not None:
+            print(log.read_text(errors="replace"), flush=True)
+        print(f"[report] {step.name}: rc={step.rc} in {step.seconds:.0f} s {step.note}",
+              flush=True)
+    sampler.track([])
+
+
+def kill_group(proc: subprocess.Popen) -> None:
+    """SIGTERM the child's process group, SIGKILL it after a grace period."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=STOP_GRACE_S)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def plan(args: argparse.Namespace, json_dir: Path) -> list[list[Step]]:
+    """The report's steps; the steps of one inner list run at the same time."""
+    py = sys.executable
+    quick = ["--quick"] if args.quick else []
+    timeout = STEP_TIMEOUT_QUICK_S if args.quick else STEP_TIMEOUT_S
+    long_s = args.long_jitter_seconds
+    long_timeout = long_s + LONG_STEP_EXTRA_S
+    return [
+        [Step("executors", [py, str(BENCH_EXECUTORS), *quick, "--json",
+                            str(json_dir / EXECUTORS_JSON)], EXECUTORS_JSON, timeout)],
+        [Step("framework", [py, str(BENCH_FRAMEWORK), *quick, "--json",
+                            str(json_dir / FRAMEWORK_JSON)], FRAMEWORK_JSON, timeout)],
+        [
+            Step("jitter_long", [py, str(BENCH_FRAMEWORK), "--executors", FRAMEWORK_EXECUTOR,
+                                 "--only", "jitter", "--jitter-seconds", f"{long_s:g}",
+                                 "--json", str(json_dir / LONG_JITTER_JSON)],
+                 LONG_JITTER_JSON, long_timeout),
+            Step("noise_long", [py, str(BENCH_EXECUTORS), "--only", "jitter",
+                                "--jitter-drivers", NOISE_DRIVER, "--jitter-seconds",
+                                f"{long_s:g}", "--json", str(json_dir / NOISE_JSON)],
+                 NOISE_JSON, long_timeout),
+        ],
+    ]
+
+
+# --- context of the run -------------------------------------------------------------------------
+def git(*args: str) -> str:
+    try:
+        done = subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True,
+                              check=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return done.stdout.strip()
+
+
+def git_info(outputs: Sequence[Path]) -> JsonDict:
+    """Commit and uncommitted changes, ignoring the files this report rewrites."""
+    ignored = {rel(p).rstrip("/") for p in outputs if not Path(rel(p)).is_absolute()}
+    dirty = []
+    for line in git("status", "--porcelain", "--untracked-files=all").splitlines():
+        path = line[3:].split(" -> ")[-1].strip('"')
+        if not any(path == i or path.startswith(i + "/") for i in ignored):
+            dirty.append(line)
+    return {"commit": git("rev-parse", "--short", "HEAD") or "unknown", "dirty": dirty,
+            "ignored": sorted(ignored)}
+
+
+# --- reading the JSON ---------------------------------------------------------------------------
+def exec_cases(data: JsonDict, kind: str) -> list[JsonDict]:
+    """bench_executors cases of one kind."""
+    return [c for c in data.get("cases", []) if c.get("kind") == kind]
+
+
+def exec_case(data: JsonDict, kind: str, driver: str) -> JsonDict:
+    return next((c for c in exec_cases(data, kind) if c.get("driver") == driver), {})
+
+
+def fw_cases(data: JsonDict, key: str, executor: Optional[str] = None) -> list[JsonDict]:
+    """bench_framework cases of one key (and executor)."""
+    return [c for c in data.get("cases", [])
+            if c.get("key") == key and executor in (None, c.get("executor"))]
+
+
+def fw_case(data: JsonDict, key: str, executor: str) -> JsonDict:
+    return next(iter(fw_cases(data, key, executor)), {})
+
+
+def rate_of(rates: Sequence[JsonDict], hz: float) -> JsonDict:
+    return next((r for r in rates if r.get("rate_hz") == hz), {})
+
+
+def fired(rate: JsonDict) -> Optional[int]:
+    """Wake-ups in the window (``fired`` in bench_framework, ``timers_fired`` in
+    bench_executors)."""
+    value = rate.get("fired", rate.get("timers_fired"))
+    return int(value) if value is not None else None
+
+
+def jitter_verdict(rate: JsonDict) -> str:
+    """PASS when p99 ≤ 1 ms and no period was missed."""
+    p99, missed = rate.get("p99_ms"), rate.get("missed_periods")
+    if p99 is None or missed is None:
+        return "MISS (no data)"
+    why = []
+    if p99 > JITTER_P99_TARGET_MS:
+        why.append(f"p99 {p99:.2f} ms")
+    if missed > JITTER_MISSED_TARGET:
+        why.append(f"{missed} missed")
+    return "MISS (" + ", ".join(why) + ")" if why else "PASS"
+
+
+def ratio_verdict(row: JsonDict) -> str:
+    """PASS when both the p50 and the p99 ratio are within the target."""
+    target = row.get("target")
+    if target is None:
+        return "- (no target)"
+    r50, r99 = row.get("ratio_p50"), row.get("ratio_p99")
+    if r50 is None or r99 is None:
+        return "MISS (no data)"
+    over = [f"{name} {value:.2f}×" for name, value in (("p50", r50), ("p99", r99))
+            if value > target]
+    return "MISS (" + ", ".join(over) + ")" if over else "PASS"
+
+
+def not_measured(name: str, meta: JsonDict) -> str:
+    step: JsonDict = next((s for s in meta.get("steps", []) if s.get("json") == name), {})
+    return (f"*Not measured: `{name}` is missing or empty (step rc={step.get('rc', '-')} "
+            f"{step.get('note', '')}).*")
+
+
+# --- rendering ----------------------------------------------------------------------------------
+def render_header(meta: JsonDict) -> list[str]:
+    info, gitinfo = meta["machine"], meta["git"]
+    quick = meta.get("quick", False)
+    dirty = gitinfo.get("dirty", [])
+    ignored = gitinfo.get("ignored", [])
+    besides = (" besides " + ", ".join(f"`{p}`" for p in ignored)) if ignored else ""
+    dirty_text = (f"**dirty**: {len(dirty)} uncommitted path(s){besides}: "
+                  + ", ".join(f"`{line.strip()}`" for line in dirty[:12])
+                  + (" …" if len(dirty) > 12 else "")) if dirty else "clean"
+    end = gitinfo.get("commit_at_end")
+    moved = (f"; **HEAD moved to `{end}` during the run** (the code measured is the working "
+             "tree at each step's start)" if end and end != gitinfo.get("commit") else "")
+    lines = [
+        "# Benchmarks" + (" (quick run: short durations, indicative only)" if quick else ""),
+        "",
+        "<!-- Generated by scripts/bench_report.py; do not edit by hand. -->",
+        "",
+        f"Regenerate with `{MAKE_FULL}` (= `{CMD_FULL}`, about 20 minutes, including the "
+        f"10-minute jitter run); `{MAKE_QUICK}` (= `{CMD_QUICK}`) is a < 2-minute smoke run. "
+        f"`{CMD_RENDER}` re-derives this file from the JSON in `benchmarks/` without "
+        "measuring again. The raw results of every run are in "
+        f"`{meta.get('json_dir_display', 'benchmarks/')}`: `{EXECUTORS_JSON}`, "
+        f"`{FRAMEWORK_JSON}`, `{LONG_JITTER_JSON}`, `{NOISE_JSON}`, `{META_JSON}`.",
+        "",
+        f"- date: {meta['date']} (total runtime {fmt(meta.get('total_s'), '.0f')} s)",
+        f"- machine: {info.get('platform')}; CPU {info.get('cpu_model')}, "
+        f"{info.get('cpu_count')} cores; Python {info.get('python')}; rclpy {info.get('rclpy')}; "
+        f"RMW {info.get('rmw')}",
+        f"- git: commit `{gitinfo.get('commit')}` at start, tree {dirty_text}" + moved,
+        f"- load average (1, 5, 15 min) at start: {info.get('loadavg_at_start')}; at end: "
+        f"{meta.get('loadavg_at_end', '-')}",
+        "- the machine is a **shared 2-core VM**: other work runs on it at the same time, so "
+        "the tails (p99, max) include other processes' scheduling; the noise floor in "
+        "section 3 shows how much.",
+    ]
+    if meta.get("note"):
+        lines.append(f"- note on this run: {meta['note']}")
+    lines += ["", "Steps of this run (child processes; 1-min load average sampled every "
+              f"{LOAD_SAMPLE_S:.0f} s while they ran):", ""]
+    lines.append(markdown_table(
+        ["step", "command", "rc", "s", "load min/mean/max"],
+        [[s["name"], f"`{s['cmd']}`", fmt(s.get("rc")), fmt(s.get("seconds"), ".0f"),
+          "/".join(fmt(s["loadavg_1min"].get(k)) for k in ("min", "mean", "max"))
+          + (f" ({s['note']})" if s.get("note") else "")]
+         for s in meta.get("steps", [])],
+    ))
+    return lines
+
+
+def render_executors(ex: JsonDict, fw: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 1. Executor choice (rclpy 7.1.6 wheels)", ""]
+    if not ex.get("cases"):
+        return [*lines, not_measured(EXECUTORS_JSON, meta)]
+    cfg = ex.get("config", {})
+    lines += [
+        "`scripts/bench_executors.py`, raw rclpy: each executor and way of spinning it "
+        "(*driver*) in its own child process. Throughput: a timer publishing "
+        f"`std_msgs/UInt64` at {fmt(cfg.get('throughput_rate_hz'), '.0f')} msg/s to a "
+        f"subscription of the same node (reliable, depth {cfg.get('qos_depth')}), "
+        f"{fmt(cfg.get('throughput_s'), '.0f')} s after a {cfg.get('warmup_s')} s warm-up. "
+        f"Jitter: a 20 Hz and a 50 Hz steady-clock timer, {fmt(cfg.get('jitter_s'), '.0f')} s "
+        "(drivers known to fire no timers: a 3 s probe). Idle: one "
+        f"{fmt(cfg.get('idle_timer_hz'), '.0f')} Hz no-op timer, "
+        f"{fmt(cfg.get('idle_s'), '.0f')} s, process CPU / wall.",
+        "",
+        "### Throughput at 1000 msg/s",
+        "",
+        markdown_table(
+            ["driver", "executor", "spin", "sent/s", "received/s", "% of 1000 msg/s", "CPU %",
+             "status"],
+            [[c["driver"], c.get("executor", "-"), c.get("spin_mode", "-"),
+              fmt(c["result"].get("sent_per_s"), ".0f"),
+              fmt(c["result"].get("received_per_s"), ".0f"),
+              fmt(c["result"].get("delivered_pct_of_target"), ".1f"),
+              fmt(c["result"].get("cpu_pct"), ".0f"), c.get("status", "-")]
+             for c in exec_cases(ex, "throughput")],
+        ),
+        "",
+        "### Timer jitter per executor (lateness vs the ideal schedule, ms)",
+        "",
+        "Missed = gaps between consecutive callbacks longer than 1.5 periods (bench_executors "
+        "counts gaps; bench_framework below counts the periods skipped).",
+        "",
+    ]
+    rows = []
+    for c in exec_cases(ex, "jitter"):
+        for rate in c["result"].get("rates", []) or [{}]:
+            rows.append([
+                c["driver"], fmt(rate.get("rate_hz"), ".0f"), fmt(c.get("duration_s"), ".0f"),
+                f"{fmt(fired(rate))}/{fmt(rate.get('expected'), '.0f')}",
+                fmt(rate.get("p50_ms"), ".2f"), fmt(rate.get("p99_ms"), ".2f"),
+                fmt(rate.get("max_ms"), ".2f"), fmt(rate.get("missed_periods")),
+                c.get("status", "-"),
+            ])
+    lines += [markdown_table(["driver", "Hz", "s", "fired/expected", "p50", "p99", "max",
+                              "missed", "status"], rows)]
+    lines += ["", "### Idle CPU per executor (one 20 Hz no-op timer)", ""]
+    lines.append(markdown_table(
+        ["driver", "wake-ups/expected", "CPU %", "status"],
+        [[c["driver"], f"{fmt(fired(c['result']))}/{fmt(c['result'].get('expected'), '.0f')}",
+          fmt(c["result"].get("cpu_pct"), ".2f"), c.get("status", "-")]
+         for c in exec_cases(ex, "idle")],
+    ))
+    busy = exec_server_cpu(fw)
+    if busy:
+        lines += ["", "### A module with a running activity (bench_framework, execution "
+                  "requests back to back)", "",
+                  "CPU of the server processes while a client sends execution requests one "
+                  "after the other (each activity ends at its first codel step), % of one core:",
+                  ""]
+        lines.append(markdown_table(
+            ["case", "executor", "module process CPU %", "raw ActionServer process CPU %"],
+            [[b["key"], b["executor"], fmt(b["fw"], ".0f"), fmt(b["raw"], ".0f")]
+             for b in busy],
+        ))
+    lines += ["", "**Conclusion.** " + executor_conclusion(ex, fw)]
+    return lines
+
+
+def exec_server_cpu(fw: JsonDict) -> list[JsonDict]:
+    rows = []
+    for key in ("exec_50ms", "exec_1ms"):
+        for case in fw_cases(fw, key):
+            res = case.get("results", {})
+            rows.append({"key": key, "executor": case.get("executor"),
+                         "fw": res.get("server_fw", {}).get("cpu_pct"),
+                         "raw": res.get("server_raw", {}).get("cpu_pct")})
+    return rows
+
+
+def executor_conclusion(ex: JsonDict, fw: JsonDict) -> str:
+    def tp(driver: str) -> JsonDict:
+        return exec_case(ex, "throughput", driver).get("result", {})
+
+    def jit(driver: str, hz: float) -> JsonDict:
+        return rate_of(exec_case(ex, "jitter", driver).get("result", {}).get("rates", []), hz)
+
+    parts = []
+    multi, single_spin = tp("multi.spin"), tp("single.spin")
+    multi_pct = multi.get("delivered_pct_of_target")
+    low = multi_pct is not None and multi_pct < THROUGHPUT_LOW_PCT
+    parts.append(
+        f"`MultiThreadedExecutor.spin()` delivers {fmt(multi.get('received_per_s'), '.0f')} of "
+        f"{THROUGHPUT_TARGET_HZ:.0f} msg/s ({fmt(multi_pct, '.1f')} %) at "
+        f"{fmt(multi.get('cpu_pct'), '.0f')} % CPU, `SingleThreadedExecutor.spin()` "
+        f"{fmt(single_spin.get('received_per_s'), '.0f')} msg/s at "
+        f"{fmt(single_spin.get('cpu_pct'), '.0f')} % CPU"
+        + (": the MultiThreadedExecutor's 1 kHz timer fires below the rate asked (the "
+           "framework's runtime cites rclpy "
+           "issue #1452 and 60-190 msg/s)." if low
+           else ".")
+    )
+    single, events = tp("single.spin_once"), tp("events.spin_once")
+    s_cpu, e_cpu = single.get("cpu_pct"), events.get("cpu_pct")
+    cheaper = s_cpu is not None and e_cpu is not None and e_cpu < s_cpu
+    parts.append(
+        f"`SingleThreadedExecutor` (spin_once loop) delivers "
+        f"{fmt(single.get('received_per_s'), '.0f')} msg/s at {fmt(s_cpu, '.0f')} % CPU, "
+        f"`EventsExecutor` (spin_once loop) {fmt(events.get('received_per_s'), '.0f')} msg/s at "
+        f"{fmt(e_cpu, '.0f')} % CPU" + (" (cheaper per message)." if cheaper else ".")
+    )
+    spin_cases = [exec_case(ex, kind, "events.spin") for kind in ("throughput", "jitter", "idle")]
+    spin_cases = [c for c in spin_cases if c]
+    if spin_cases:
+        fires = sum(fired(c.get("result", {})) or 0 for c in spin_cases)
+        hung = sum("hung" in c.get("status", "") for c in spin_cases)
+        idle_cpu = exec_case(ex, "idle", "events.spin").get("result", {}).get("cpu_pct")
+        parts.append(
+            f"`EventsExecutor.spin()` fired {fires} timer callbacks in {len(spin_cases)} cases and "
+            f"{'hung (ignored `shutdown()`, killed)' if hung else 'returned'} in {hung} of "
+            f"them, at {fmt(idle_cpu, '.0f')} % CPU with nothing to do."
+        )
+    s50, e50 = jit("single.spin_once", 50.0), jit("events.spin_once", 50.0)
+    parts.append(
+        f"At 50 Hz the timer p99 lateness is {fmt(s50.get('p99_ms'), '.2f')} ms "
+        f"({fmt(s50.get('missed_periods'))} missed) with `SingleThreadedExecutor.spin_once` and "
+        f"{fmt(e50.get('p99_ms'), '.2f')} ms ({fmt(e50.get('missed_periods'))} missed) with "
+        "`EventsExecutor.spin_once`."
+    )
+    busy = {b["executor"]: b for b in exec_server_cpu(fw) if b["key"] == "exec_50ms"}
+    if busy:
+        ev_cpu = busy.get("events", {}).get("fw")
+        full = ev_cpu is not None and ev_cpu >= FULL_CORE_PCT
+        parts.append(
+            "With the EventsExecutor a module with a running activity re-runs the pending "
+            "coroutine without pause (`hilare.genom.runtime`): serving 50 ms-task execution "
+            "requests back to back (an activity pending most of the time), the module "
+            f"process uses {fmt(ev_cpu, '.0f')} % of a core"
+            + (" (a full core)" if full else " (100 % = a full core)")
+            + f", against {fmt(busy.get('single', {}).get('fw'), '.0f')} % with the "
+            "SingleThreadedExecutor (raw ActionServer: "
+            f"{fmt(busy.get('events', {}).get('raw'), '.0f')} % / "
+            f"{fmt(busy.get('single', {}).get('raw'), '.0f')} %)."
+        )
+    parts.append(
+        "The framework therefore uses the **SingleThreadedExecutor**, driven by `spin_once` "
+        "(`hilare.genom.runtime.make_executor`): codels never block, so one thread suffices "
+        "and the MultiThreadedExecutor's timer shortfall buys nothing; unlike the "
+        "EventsExecutor, it can be stopped, fires timers whatever the way it is spun, and does "
+        "not busy-loop on a pending coroutine, at the price of more CPU per message. Their "
+        "timer tails above are of the same order as the noise floor (section 3) on this "
+        "machine. `HILARE_EXECUTOR=events` selects the EventsExecutor for comparison only."
+    )
+    return " ".join(parts)
+
+
+def render_overhead(fw: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 2. Framework overhead vs raw rclpy", ""]
+    rows = fw.get("comparisons", [])
+    if not rows:
+        return [*lines, not_measured(FRAMEWORK_JSON, meta)]
+    cfg = fw.get("config", {})
+    lines += [
+        "`scripts/bench_framework.py`: the framework and raw rclpy doing the same job, measured "
+        "interleaved request by request in the same processes (so both see the same load), "
+        f"across a process boundary; {cfg.get('samples')} samples per variant after "
+        f"{cfg.get('warmup')} warm-up ones (the 50 ms-task case: at most 300). Times in ms; "
+        "ratio = framework / raw; PASS when both the p50 and the p99 ratio are within the "
+        "target. Control request: `ModuleClient.call` vs `call_async`; poster: "
+        "`PosterWriter.write` → `PosterReader.on_update` vs publish → subscription callback; "
+        "execution request: `ModuleClient.send` → final result vs a raw `ActionServer` "
+        "(the framework steps codels only when the task wakes up, hence the *minus tick "
+        "wait* rows, which subtract the wait for that wake-up measured by the module).",
+    ]
+    verdicts: dict[str, list[str]] = {}
+    for ex in (FRAMEWORK_EXECUTOR, "events"):
+        ex_rows = [r for r in rows if r.get("executor") == ex]
+        if not ex_rows:
+            continue
+        title = EXECUTOR_TITLES.get(ex, ex)
+        title += " (the one the framework uses)" if ex == FRAMEWORK_EXECUTOR else \
+            " (for comparison)"
+        table_rows = []
+        for r in ex_rows:
+            verdict = ratio_verdict(r)
+            if r.get("target") is not None:
+                verdicts.setdefault(ex, []).append(f"{r['label']}: {verdict}")
+            fwd, raw = r.get("framework", {}), r.get("raw", {})
+            table_rows.append([
+                r["label"], fmt(fwd.get("p50_ms"), ".3f"), fmt(fwd.get("p99_ms"), ".3f"),
+                fmt(raw.get("p50_ms"), ".3f"), fmt(raw.get("p99_ms"), ".3f"),
+                fmt(r.get("ratio_p50")), fmt(r.get("ratio_p99")),
+                f"≤ {r['target']:g}×" if r.get("target") is not None else "-", verdict,
+                f"{fmt(fwd.get('n'))}/{fmt(raw.get('n'))}", r.get("status", "-"),
+            ])
+        lines += ["", f"### {title}", "", markdown_table(
+            ["measurement", "fw p50", "fw p99", "raw p50", "raw p99", "ratio p50", "ratio p99",
+             "target", "PASS/MISS", "n fw/raw", "status"], table_rows)]
+    notes = []
+    for key in ("exec_1ms", "exec_50ms"):
+        for case in fw_cases(fw, key):
+            client = case.get("results", {}).get("client", {})
+            wait = client.get("framework", {}).get("tick_wait", {})
+            fw_rtt = client.get("framework", {}).get("rtt", {})
+            raw_rtt = client.get("raw", {}).get("rtt", {})
+            notes.append([
+                key, case.get("executor", "-"),
+                f"{fmt(wait.get('p50_ms'))} / {fmt(wait.get('p99_ms'))}",
+                f"{fmt(fw_rtt.get('first_p50_ms'))} → {fmt(fw_rtt.get('last_p50_ms'))}",
+                f"{fmt(raw_rtt.get('first_p50_ms'))} → {fmt(raw_rtt.get('last_p50_ms'))}",
+            ])
+    if notes:
+        lines += ["", "Execution requests: the wait for the task wake-up (acceptance → first "
+                  "codel step), and the drift of the round-trip p50 between the first and the "
+                  "last 10 % of the requests (ms):", "",
+                  markdown_table(["case", "executor", "tick wait p50 / p99", "fw rtt p50 "
+                                  "first → last 10 %", "raw rtt p50 first → last 10 %"],
+                                 notes)]
+    single = verdicts.get(FRAMEWORK_EXECUTOR, [])
+    if single:
+        misses = [v for v in single if "MISS" in v]
+        lines += ["", f"**Summary (SingleThreadedExecutor).** {len(single) - len(misses)} of "
+                  f"{len(single)} targeted rows PASS"
+                  + (": " + "; ".join(misses) + "." if misses else ".")
+                  + " The targets are ≤ 1.5× (control request), ≤ 1.5× (poster), ≤ 2× "
+                  "(execution request)."]
+    return lines
+
+
+def jitter_rows(label: str, executor: str, seconds: Any, data: JsonDict, status: str,
+                target: bool) -> list[list[str]]:
+    rows = []
+    for rate in data.get("rates", []) or [{}]:
+        rows.append([
+            label, executor, fmt(rate.get("rate_hz"), ".0f"), fmt(seconds, ".0f"),
+            f"{fmt(fired(rate))}/{fmt(rate.get('expected'), '.0f')}",
+            fmt(rate.get("p50_ms"), ".3f"), fmt(rate.get("p99_ms"), ".3f"),
+            fmt(rate.get("max_ms"), ".3f"), fmt(rate.get("missed_periods")),
+            fmt(rate.get("task_timing_missed")), fmt(data.get("cpu_pct")),
+            jitter_verdict(rate) if target else "(reference)", status,
+        ])
+    return rows
+
+
+JITTER_HEADERS = ["process", "executor", "Hz", "s", "fired/expected", "p50", "p99", "max",
+                  "missed", "TaskTiming missed", "CPU %", "p99 ≤ 1 ms, 0 missed", "status"]
+
+
+def framework_jitter_rows(fw: JsonDict) -> list[list[str]]:
+    rows = []
+    for case in fw_cases(fw, "jitter"):
+        for variant, label in (("framework", "framework module"), ("raw", "raw node")):
+            rows += jitter_rows(label, case.get("executor", "-"), case.get("duration_s"),
+                                case.get("results", {}).get(variant, {}),
+                                case.get("status", "-"), variant == "framework")
+    return rows
+
+
+def noise_rows(ex: JsonDict, label: str) -> list[list[str]]:
+    case = exec_case(ex, "jitter", NOISE_DRIVER)
+    if not case:
+        return []
+    return jitter_rows(label, "none", case.get("duration_s"), case.get("result", {}),
+                       case.get("status", "-"), False)
+
+
+def render_jitter(fw: JsonDict, long_fw: JsonDict, noise: JsonDict, ex: JsonDict,
+                  meta: JsonDict) -> list[str]:
+    lines = [
+        "", "## 3. Execution-task timer jitter", "",
+        "Wake-up lateness of a 20 Hz and a 50 Hz execution task (a `GenomModule` whose "
+        "permanent codels record their wake-up time) and of a raw node with the same two "
+        "timers, in two processes running side by side, against the ideal schedule "
+        "`t0 + k·period` (ms). Missed = periods skipped (gaps > 1.5 periods, each counting the "
+        "periods it skipped), *TaskTiming missed* = the module's own count. Targets for the "
+        "framework module: p99 ≤ 1 ms and no missed period. The machine's noise floor is "
+        "`bench_executors.py`'s `control.sleep` driver: a `time.sleep()` loop serving the same "
+        "two rates without ROS (its missed column counts gaps).",
+    ]
+    long_case = fw_case(long_fw, "jitter", FRAMEWORK_EXECUTOR)
+    long_s = long_case.get("duration_s")
+    lines += ["", f"### Official run: {fmt(long_s, '.0f')} s, SingleThreadedExecutor, noise "
+              "floor measured at the same time", ""]
+    if long_case:
+        rows = []
+        for variant, label in (("framework", "framework module"), ("raw", "raw node")):
+            rows += jitter_rows(label, FRAMEWORK_EXECUTOR, long_s,
+                                long_case.get("results", {}).get(variant, {}),
+                                long_case.get("status", "-"), variant == "framework")
+        rows += noise_rows(noise, "noise floor (time.sleep, same minutes)")
+        lines.append(markdown_table(JITTER_HEADERS, rows))
+        lines += ["", "**Conclusion.** " + jitter_conclusion(long_case, noise)]
+    else:
+        lines.append(not_measured(LONG_JITTER_JSON, meta))
+    lines += ["", "### Short runs, both executors", ""]
+    short = framework_jitter_rows(fw)
+    if short:
+        short += noise_rows(ex, "noise floor (time.sleep, section 1's run)")
+        lines.append(markdown_table(JITTER_HEADERS, short))
+    else:
+        lines.append(not_measured(FRAMEWORK_JSON, meta))
+    return lines
+
+
+def jitter_conclusion(long_case: JsonDict, noise: JsonDict) -> str:
+    res = long_case.get("results", {})
+    noise_rates = exec_case(noise, "jitter", NOISE_DRIVER).get("result", {}).get("rates", [])
+    parts = []
+    for hz in (20.0, 50.0):
+        fwr = rate_of(res.get("framework", {}).get("rates", []), hz)
+        raw = rate_of(res.get("raw", {}).get("rates", []), hz)
+        nse = rate_of(noise_rates, hz)
+        parts.append(
+            f"At {hz:.0f} Hz the framework task's p99 is {fmt(fwr.get('p99_ms'), '.3f')} ms "
+            f"(max {fmt(fwr.get('max_ms'), '.1f')} ms, {fmt(fwr.get('missed_periods'))} missed "
+            f"periods): **{jitter_verdict(fwr)}**; the raw node's p99 is "
+            f"{fmt(raw.get('p99_ms'), '.3f')} ms ({fmt(raw.get('missed_periods'))} missed) and "
+            f"the noise floor's {fmt(nse.get('p99_ms'), '.3f')} ms (max "
+            f"{fmt(nse.get('max_ms'), '.1f')} ms, {fmt(nse.get('missed_periods'))} gaps)."
+        )
+        p99_ratio = ratio(fwr.get("p99_ms"), raw.get("p99_ms"))
+        parts[-1] += f" Framework/raw p99 ratio: {fmt(p99_ratio)}."
+    parts.append(
+        "A tail shared by the framework module, the raw node and the noise floor, measured in "
+        "the same minutes, comes from the machine (and rclpy), not from the framework."
+    )
+    return " ".join(parts)
+
+
+def render_idle(fw: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 4. Idle CPU of a module", ""]
+    cases = fw_cases(fw, "idle")
+    if not cases:
+        return [*lines, not_measured(FRAMEWORK_JSON, meta)]
+    labels = {"raw": "raw node, one 20 Hz no-op timer",
+              "framework": "GenomModule, one 20 Hz task, no activity",
+              "counter": "counter module, idle"}
+    rows = []
+    by: dict[tuple[str, str], Any] = {}
+    for case in cases:
+        proc = (case.get("processes") or [{}])[0]
+        variant = proc.get("variant", "-")
+        data = case.get("results", {}).get(proc.get("name", variant), {})
+        by[(variant, case.get("executor", "-"))] = data.get("cpu_pct")
+        rows.append([labels.get(variant, variant), case.get("executor", "-"),
+                     fmt(case.get("duration_s"), ".0f"),
+                     f"{fmt(fired(data))}/{fmt(data.get('expected'), '.0f')}",
+                     fmt(data.get("cpu_pct")), case.get("status", "-")])
+    lines += ["Process CPU time / wall time, % of one core, after a warm-up "
+              "(`bench_framework.py`, spin_once loops).", "",
+              markdown_table(["node", "executor", "s", "wake-ups/expected", "CPU %", "status"],
+                             rows),
+              "",
+              f"With the SingleThreadedExecutor an idle module costs "
+              f"{fmt(by.get(('framework', FRAMEWORK_EXECUTOR)))} % of a core "
+              f"(counter module {fmt(by.get(('counter', FRAMEWORK_EXECUTOR)))} %), against "
+              f"{fmt(by.get(('raw', FRAMEWORK_EXECUTOR)))} % for a raw node with the same "
+              "timer. No target is set for idle CPU; section 1 shows the executors' own idle "
+              "cost."]
+    return lines
+
+
+def render(json_dir: Path, meta: JsonDict) -> str:
+    ex = read_json(json_dir / EXECUTORS_JSON)
+    fw = read_json(json_dir / FRAMEWORK_JSON)
+    long_fw = read_json(json_dir / LONG_JITTER_JSON)
+    noise = read_json(json_dir / NOISE_JSON)
+    lines = render_header(meta)
+    lines += render_executors(ex, fw, meta)
+    lines += render_overhead(fw, meta)
+    lines += render_jitter(fw, long_fw, noise, ex, meta)
+    lines += render_idle(fw, meta)
+    return "\n".join(lines) + "\n"
+
+
+# --- main ---------------------------------------------------------------------------------------
+def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
+    doc = __doc__.splitlines()[0] if __doc__ else None
+    p = argparse.ArgumentParser(description=doc)
+    p.add_argument("--quick", action="store_true",
+                   help="short durations (< 2 min in all); use with --output")
+    p.add_argument("--output", type=Path, default=DEFAULT_OUTPUT,
+                   help="the Markdown report (default BENCHMARKS.md)")
+    p.add_argument("--json-dir", type=Path, default=None,
+                   help="raw JSON results (default benchmarks/, with --quick "
+                        f"{QUICK_JSON_DIR_NAME}/ next to --output)")
+    p.add_argument("--long-jitter-seconds", type=float, default=None,
+                   help=f"the official jitter run (default {LONG_JITTER_S:.0f}, quick "
+                        f"{QUICK_LONG_JITTER_S:.0f})")
+    p.add_argument("--note", default="", help="a remark on the run, printed in the header")
+    p.add_argument("--render-only", action="store_true",
+                   help="do not measure: re-render from the JSON in --json-dir")
+    args = p.parse_args(argv)
+    if args.json_dir is None:
+        args.json_dir = (args.output.resolve().parent / QUICK_JSON_DIR_NAME if args.quick
+                         else DEFAULT_JSON_DIR)
+    if args.long_jitter_seconds is None:
+        args.long_jitter_seconds = QUICK_LONG_JITTER_S if args.quick else LONG_JITTER_S
+    if args.quick and args.output.resolve() == DEFAULT_OUTPUT and not args.render_only:
+        p.error("--quick would overwrite BENCHMARKS.md with indicative figures; pass --output")
+    return args
+
+
+def write_atomic(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = parse_args(argv)
+    json_dir: Path = args.json_dir.resolve()
+    if args.render_only:
+        saved = read_json(json_dir / META_JSON)
+        if not saved:
+            print(f"error: {json_dir / META_JSON} missing; run without --render-only",
+                  file=sys.stderr)
+            return 1
+        write_atomic(args.output, render(json_dir, saved))
+        print(f"[report] {args.output} re-rendered from {json_dir}")
+        return 0
+    json_dir.mkdir(parents=True, exist_ok=True)
+    meta: JsonDict = {
+        "date": dt.datetime.now(dt.UTC).astimezone().isoformat(timespec="seconds"),
+        "machine": machine_info(),
+        "git": git_info([args.output.resolve(), json_dir]),
+        "quick": args.quick,
+        "note": args.note,
+        "json_dir_display": rel(json_dir) + "/",
+    }
+    for stale in (EXECUTORS_JSON, FRAMEWORK_JSON, LONG_JITTER_JSON, NOISE_JSON):
+        (json_dir / stale).unlink(missing_ok=True)
+    started = time.monotonic()
+    steps: list[Step] = []
+    with tempfile.TemporaryDirectory(prefix="bench_report_") as logs, LoadSampler() as sampler:
+        for group in plan(args, json_dir):
+            run_steps(group, sampler, Path(logs))
+            steps += group
+    meta["total_s"] = round(time.monotonic() - started, 1)
+    meta["loadavg_at_end"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    meta["git"]["commit_at_end"] = git("rev-parse", "--short", "HEAD") or "unknown"
+    meta["steps"] = [s.as_json() for s in steps]
+    (json_dir / META_JSON).write_text(json.dumps(meta, indent=2))
+    write_atomic(args.output, render(json_dir, meta))
+    print(f"[report] {rel(args.output)} written in {meta['total_s']:.0f} s; JSON in "
+          f"{rel(json_dir)}/")
+    return 0 if all(s.rc == 0 for s in steps) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
