@@ -86,3 +86,37 @@ def test_framework_demonstration_meets_every_expectation() -> None:
     for expected in ("[ok ] intermediate reply", "interrupted by count_to#",
                      "STALE_POSTER", "frozen by zombie activity", "every expectation met"):
         assert expected in text
+
+
+def _toolbox(tmp_path: Path, tools: list[str]) -> Path:
+    """A PATH directory holding only ``tools`` (links to the real ones)."""
+    box = tmp_path / "bin"
+    box.mkdir()
+    for tool in tools:
+        found = shutil.which(tool)
+        assert found, tool
+        (box / tool).symlink_to(found)
+    return box
+
+
+def test_setup_names_a_missing_prerequisite(tmp_path: Path) -> None:
+    box = _toolbox(tmp_path, ["bash", "python3.11", "gcc", "g++", "make", "git", "dirname",
+                              "cat", "sha256sum", "cut", "head", "awk", "sort"])
+    done = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True,
+        timeout=60, env={"PATH": str(box), "HOME": str(tmp_path)}, check=False,
+    )
+    assert done.returncode != 0
+    assert "cmake not found" in done.stderr and "apt-get install" in done.stderr
+
+
+def test_setup_refuses_a_python_that_is_not_3_11(tmp_path: Path) -> None:
+    box = _toolbox(tmp_path, ["bash", "gcc", "g++", "cmake", "make", "git", "dirname"])
+    fake = box / "python3"
+    fake.write_text("#!/bin/sh\nexit 1\n")  # answers "not 3.11" to the version check
+    fake.chmod(0o755)
+    done = subprocess.run(
+        ["bash", str(ROOT / "scripts" / "setup.sh")], capture_output=True, text=True,
+        timeout=60, env={"PATH": str(box), "HOME": str(tmp_path)}, check=False,
+    )
+    assert done.returncode != 0 and "Python 3.11 is required" in done.stderr
