@@ -105,3 +105,22 @@ def test_select_mode_fires_one_sensor_at_a_time() -> None:
     sim.set_sonar_mode("select", [1, 2, 3])
     fired = [tuple(np.flatnonzero(sim.fire_sonars().fired)) for _ in range(4)]
     assert [len(f) for f in fired] == [1, 1, 1, 1] and fired[0] == fired[3]
+
+
+def test_a_moving_obstacle_is_seen_by_the_laser_and_hits_a_robot_at_rest() -> None:
+    world = World.from_dict({"obstacles": [
+        {"name": "cart", "type": "box", "center": [3.0, 0.0], "size": [0.4, 0.4],
+         "velocity": [-0.5, 0.0], "known": False}]})
+    sim = Simulator(world, load_profile("hilare2"), Pose2D(0.0, 0.0, 0.0),
+                    SimSettings(seed=1))
+    ahead = len(sim.profile.laser.angles()) // 2  # the beam along the robot's axis
+    first = float(sim.scan()[ahead])
+    for _ in range(200):  # 2 s: the cart comes 1 m closer
+        sim.step()
+    second = float(sim.scan()[ahead])
+    # laser at x = 0.40 on the robot; cart's near face at 2.8 - 0.5 t
+    assert first == pytest.approx(2.8 - 0.4, abs=0.06)
+    assert second == pytest.approx(2.8 - 1.0 - 0.4, abs=0.06)
+    for _ in range(400):
+        sim.step()
+    assert sim.counters.collisions == 1 and sim.in_collision
