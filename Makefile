@@ -30,9 +30,11 @@ test: setup lint typecheck unit
 
 # Benchmarks regenerate BENCHMARKS.md (see its header for what each row measures).
 bench: setup
+	@scripts/setup_bench_irsim.sh
 	@$(RUN) python scripts/bench_report.py
 
 bench-quick: setup
+	@scripts/setup_bench_irsim.sh
 	@$(RUN) python scripts/bench_report.py --quick --output /tmp/BENCHMARKS.quick.md
 
 clean:

@@ -49,6 +49,9 @@ REPO = Path(__file__).resolve().parent.parent
 SCRIPTS = REPO / "scripts"
 BENCH_EXECUTORS = SCRIPTS / "bench_executors.py"
 BENCH_FRAMEWORK = SCRIPTS / "bench_framework.py"
+BENCH_MODELS = SCRIPTS / "bench_models.py"
+MODELS_JSON = "models.json"
+MODELS_MD = "models.md"
 DEFAULT_OUTPUT = REPO / "BENCHMARKS.md"
 DEFAULT_JSON_DIR = REPO / "benchmarks"
 QUICK_JSON_DIR_NAME = "benchmarks.quick"  # next to --output in quick mode
@@ -213,6 +216,8 @@ def plan(args: argparse.Namespace, json_dir: Path) -> list[list[Step]]:
                             str(json_dir / EXECUTORS_JSON)], EXECUTORS_JSON, timeout)],
         [Step("framework", [py, str(BENCH_FRAMEWORK), *quick, "--json",
                             str(json_dir / FRAMEWORK_JSON)], FRAMEWORK_JSON, timeout)],
+        [Step("models", [py, str(BENCH_MODELS), *quick, "--json", str(json_dir / MODELS_JSON),
+                         "--markdown", str(json_dir / MODELS_MD)], MODELS_JSON, timeout)],
         [
             Step("jitter_long", [py, str(BENCH_FRAMEWORK), "--executors", FRAMEWORK_EXECUTOR,
                                  "--only", "jitter", "--jitter-seconds", f"{long_s:g}",
@@ -734,7 +739,22 @@ def render(json_dir: Path, meta: JsonDict) -> str:
     lines += render_overhead(fw, meta)
     lines += render_jitter(fw, long_fw, noise, ex, meta)
     lines += render_idle(fw, meta)
+    lines += render_models(json_dir)
     return "\n".join(lines) + "\n"
+
+
+def render_models(json_dir: Path) -> list[str]:
+    """Section 5: the tables ``bench_models.py`` printed (models, US_VIR, simulator, ir-sim)."""
+    lines = ["", "## 5. Range models, US_VIR, the simulator and ir-sim", "",
+             f"`{display_cmd(['python', rel(BENCH_MODELS)])}` (the ir-sim venv comes from "
+             "`scripts/setup_bench_irsim.sh`, which `make bench` runs first). Targets: laser "
+             "cast ≤ 0.5 ms, sonar ring ≤ 0.3 ms, segmentation ≤ 1 ms, bitmap cost independent "
+             "of the map size, simulator with Loco, US and Laser ≥ 10× real time, a lidar scan "
+             "≥ 20× cheaper than ir-sim's.", ""]
+    md = json_dir / MODELS_MD
+    if not md.is_file():
+        return [*lines, f"(not measured: {rel(md)} is missing)"]
+    return [*lines, md.read_text().strip()]
 
 
 # --- main ---------------------------------------------------------------------------------------
