@@ -45,7 +45,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import random
 import signal
 import subprocess
@@ -55,11 +54,11 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from bench_common import machine_info as common_machine_info
 
 if TYPE_CHECKING:
     from rclpy.context import Context
@@ -569,28 +568,9 @@ def run_case(kind: str, driver: str, duration: float) -> CaseResult:
 
 
 def machine_info() -> JsonDict:
-    cpu_model = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu_model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    rclpy_version = "unknown"
-    for dist in ("ros-jazzy-rclpy", "ros-rclpy", "rclpy"):
-        try:
-            rclpy_version = f"{metadata.version(dist)} ({dist})"
-            break
-        except metadata.PackageNotFoundError:
-            continue
-    return {
-        "platform": platform.platform(),
-        "cpu_model": cpu_model,
-        "cpu_count": os.cpu_count(),
-        "python": sys.version.split()[0],
-        "rclpy": rclpy_version,
-    }
+    """Platform, CPU, Python and rclpy versions (bench_common's, without the load)."""
+    info = common_machine_info()
+    return {key: info[key] for key in ("platform", "cpu_model", "cpu_count", "python", "rclpy")}
 
 
 def _fmt(value: Any, spec: str = ".1f") -> str:

@@ -44,6 +44,8 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hilare.models.geometry import as_points
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
@@ -78,18 +80,6 @@ leave room for small features; more segments in one cell make that cell a plain 
 
 _TIE = 1e-9
 """Length tolerance [m]: a path through a cell corner, a hit on a cell's boundary."""
-
-
-def _as_points(name: str, value: ArrayLike) -> FloatArray:
-    """``value`` as a finite ``(M, 2)`` float array, or ValueError naming ``name``."""
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.shape == (2,):
-        arr = arr.reshape(1, 2)
-    if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (M, 2), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must all be finite")
-    return arr
 
 
 def _crossed_first(
@@ -243,8 +233,8 @@ class Raster:
             ValueError: mis-shaped or non-finite inputs, no segments and no bounds, or empty
                 bounds.
         """
-        s = _as_points("starts", starts)
-        e = _as_points("ends", ends)
+        s = as_points(what="starts", points=starts)
+        e = as_points(what="ends", points=ends)
         if s.shape != e.shape:
             raise ValueError(f"starts and ends differ in shape: {s.shape} vs {e.shape}")
         if not (math.isfinite(resolution) and resolution > 0.0):
@@ -320,8 +310,8 @@ class Raster:
         Raises:
             ValueError: mis-shaped or non-finite inputs.
         """
-        s = _as_points("starts", starts)
-        e = _as_points("ends", ends)
+        s = as_points(what="starts", points=starts)
+        e = as_points(what="ends", points=ends)
         if s.shape != e.shape:
             raise ValueError(f"starts and ends differ in shape: {s.shape} vs {e.shape}")
         if len(s) == 0:
