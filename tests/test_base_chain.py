@@ -184,3 +184,41 @@ def test_us_vir_sees_the_map_but_not_the_unknown_box(run: InProcessSim) -> None:
     bad = us_vir.call("add_obstacle", UsVirObstacle, add=True, name="x", x=[1.0], y=[1.0, 2.0])
     run.run_until(bad, 2.0, "refusal")
     assert bad.result().report.name == "INVALID_PARAMETER"
+
+
+def test_loco_speed_limits_and_set_position(run: InProcessSim) -> None:
+    from hilare_msgs.srv import LocoSetPosition, LocoSetSpeedLimits
+
+    loco = ModuleClient(run.executive, "loco")
+    truth: list[SimTruth] = []
+    PosterReader(run.executive, "/sim/truth", SimTruth, on_update=truth.append, qos=STREAM_QOS)
+    position = loco.reader("position", RobotPosition)
+    loco.service_client("set_speed_limits", LocoSetSpeedLimits)
+    loco.service_client("set_position", LocoSetPosition)
+    loco.action_client("move", LocoMotion)
+    wait_discovery(run, loco.servers_ready)
+    run.run_for(0.2)
+
+    too_fast = loco.call("set_speed_limits", LocoSetSpeedLimits, v_max=2.0, w_max=0.5,
+                         a_max=0.3, alpha_max=0.6)
+    run.run_until(too_fast, 2.0, "refusal")
+    assert too_fast.result().report.name == "INVALID_PARAMETER"
+    assert "exceeds" in too_fast.result().report.message
+    slow = loco.call("set_speed_limits", LocoSetSpeedLimits, v_max=0.15, w_max=0.5,
+                     a_max=0.3, alpha_max=0.6)
+    run.run_until(slow, 2.0, "acceptance")
+    assert slow.result().report.name == "OK"
+    move = loco.send("move", LocoMotion, distance=0.6)
+    run.run_until(move.final, 20.0, "the slow move")
+    assert move.final.result().ok
+    assert max(t.v for t in truth) <= 0.15 + 1e-6
+
+    reset = loco.call("set_position", LocoSetPosition, x=10.0, y=-2.0, theta=1.0)
+    run.run_until(reset, 2.0, "set_position")
+    assert reset.result().report.name == "OK"
+    run.run_for(0.2)
+    assert (position.value.x, position.value.y, position.value.theta) == pytest.approx(
+        (10.0, -2.0, 1.0), abs=1e-3)  # the robot may still settle by a fraction of a mm
+    bad = loco.call("set_position", LocoSetPosition, x=math.nan, y=0.0, theta=0.0)
+    run.run_until(bad, 2.0, "refusal")
+    assert bad.result().report.name == "INVALID_PARAMETER"
