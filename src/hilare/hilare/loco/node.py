@@ -43,6 +43,8 @@ from hilare_msgs.srv import LocoSetPosition, LocoSetSpeedLimits
 
 S = ActivityState
 MOTIONS = frozenset({"track", "turn", "move", "arc", "stop"})
+DRIVING_STATES = frozenset({S.START, S.EXEC, S.END, S.INTER})
+"""States whose codels command the base at every period."""
 
 
 class LocoReports(ReportCatalog, module_number=2):
@@ -135,7 +137,9 @@ class LocoModule(GenomModule[LocoConfig]):
         if not self.commanding:
             self.v_cmd = self.w_cmd = 0.0
         self.commanding = False  # codels of this wake-up set it again
-        self._publish_cmd()
+        driving = any(a.state in DRIVING_STATES for a in self.core.task_activities("control"))
+        if not driving:
+            self._publish_cmd()  # hold the base; a running motion's codel publishes its own
 
     def _publish_cmd(self) -> None:
         twist = Twist()
