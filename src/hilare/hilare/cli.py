@@ -42,6 +42,59 @@ def _scenario_run(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _record(args: argparse.Namespace) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from hilare.genom.runtime import make_executor
+    from hilare.recording.recorder import Recorder, RecordingError, prepare_directory
+
+    try:
+        prepare_directory(args.directory)  # fail before ROS starts
+    except RecordingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    rclpy.init()
+    executor = make_executor()
+    node = Node("hilare_recorder", parameter_overrides=(
+        [Parameter("use_sim_time", value=True)] if args.use_sim_time else []))
+    recorder = None
+    try:
+        recorder = Recorder(node, args.directory, topics=args.topics,
+                            compression=args.compression)
+        executor.add_node(node)
+        print(f"recording to {recorder.path} (Ctrl-C to stop)", file=sys.stderr)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except RecordingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if recorder is not None:
+            recorder.close()
+            print(f"recorded {recorder.message_count} messages on {len(recorder.topics)} "
+                  f"topics in {args.directory}", file=sys.stderr)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    from hilare.recording.bag_info import BagInfoError, read_bag_info
+
+    try:
+        print(read_bag_info(args.directory).report())
+    except BagInfoError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hilare``."""
     parser = argparse.ArgumentParser(
@@ -77,6 +130,24 @@ def build_parser() -> argparse.ArgumentParser:
                      help="start the simulator and each module in its own process (as on the "
                      "robot) instead of in this one")
     run.set_defaults(run=_scenario_run)
+    record = commands.add_parser(
+        "record", help="record topics to a rosbag2-style MCAP directory (ARCHITECTURE §7)",
+        description="Record the given topics (all when --topics is not given) until Ctrl-C "
+        "into DIR: one MCAP file (ros2 profile, CDR, ros2msg schemas, offered QoS) and "
+        "metadata.yaml. DIR must not exist or be empty. Exit code 2 when it cannot be used.")
+    record.add_argument("directory", metavar="DIR", help="output directory")
+    record.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to record")
+    record.add_argument("--compression", choices=["none", "zstd", "lz4"], default="zstd",
+                        help="MCAP chunk compression (default zstd)")
+    record.add_argument("--use-sim-time", action="store_true",
+                        help="date messages with /clock instead of the wall clock")
+    record.set_defaults(run=_record)
+    info = commands.add_parser(
+        "info", help="summarize a recording: duration, topics, counts, types, QoS, size",
+        description="Read DIR/metadata.yaml (or the MCAP summary when it is missing or "
+        "malformed) and print what the recording holds. Exit code 2 when DIR is not one.")
+    info.add_argument("directory", metavar="DIR", help="recording directory or .mcap file")
+    info.set_defaults(run=_info)
     return parser
 
 

@@ -1,0 +1,268 @@
+"""Record topics to a rosbag2-style MCAP directory with raw (serialized) subscriptions.
+
+Each message's CDR bytes go straight to :class:`mcap.writer.Writer` (no deserialization), dated
+with the node's clock (simulated time under ``use_sim_time``). Each topic is subscribed once a
+publisher is seen, with a QoS that matches every publisher's offer (rosbag2's rule: reliable
+and transient-local only when all publishers offer it), so latched posters are received.
+``metadata.yaml`` is written when the recorder closes.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import IO, Any, Optional
+
+import yaml
+from mcap.writer import CompressionType, Writer
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
+from rclpy.topic_endpoint_info import TopicEndpointInfo
+
+from hilare.recording.schema import SCHEMA_ENCODING, SchemaError, message_definition
+
+COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
+                "lz4": CompressionType.LZ4}
+DEFAULT_EXCLUDED = frozenset({"/rosout", "/parameter_events"})
+METADATA_VERSION = 9  # what Jazzy's rosbag2 writes
+DISCOVERY_PERIOD = 1.0
+
+
+class RecordingError(Exception):
+    """A recording that cannot start (directory not usable, bad option)."""
+
+
+def message_class(type_name: str) -> Any:
+    """The Python class of ``pkg/msg/Type``."""
+    package, kind, name = type_name.split("/")
+    try:
+        return getattr(importlib.import_module(f"{package}.{kind}"), name)
+    except (ImportError, AttributeError) as exc:
+        raise SchemaError(f"cannot import message type {type_name}") from exc
+
+
+def _duration(nanoseconds: int) -> dict[str, int]:
+    return {"sec": nanoseconds // 1_000_000_000, "nsec": nanoseconds % 1_000_000_000}
+
+
+def qos_to_dict(qos: QoSProfile) -> dict[str, Any]:
+    """One offered QoS profile as rosbag2 (metadata version 9) writes it."""
+    return {
+        "history": qos.history.name.lower(),
+        "depth": int(qos.depth),
+        "reliability": qos.reliability.name.lower(),
+        "durability": qos.durability.name.lower(),
+        "deadline": _duration(qos.deadline.nanoseconds),
+        "lifespan": _duration(qos.lifespan.nanoseconds),
+        "liveliness": qos.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration(qos.liveliness_lease_duration.nanoseconds),
+        "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions),
+    }
+
+
+def adapted_qos(offers: Sequence[QoSProfile], depth: int = 100) -> QoSProfile:
+    """The subscription QoS that connects to every offer and gets latched samples when all
+    publishers keep them."""
+    reliable = bool(offers) and all(o.reliability == ReliabilityPolicy.RELIABLE for o in offers)
+    latched = bool(offers) and all(o.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                                   for o in offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=max([depth] + [int(o.depth) for o in offers]),
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+def _type_hash(info: TopicEndpointInfo) -> str:
+    value = getattr(info, "topic_type_hash", "")
+    return str(value) if value else ""
+
+
+def prepare_directory(directory: str) -> str:
+    """Create ``directory`` (which must not exist or be empty); RecordingError otherwise."""
+    path = os.path.abspath(directory)
+    if os.path.exists(path):
+        if not os.path.isdir(path):
+            raise RecordingError(f"{directory} exists and is not a directory")
+        if os.listdir(path):
+            raise RecordingError(f"{directory} exists and is not empty; choose a new directory")
+    try:
+        os.makedirs(path, exist_ok=True)
+        probe = os.path.join(path, ".hilare-write-test")
+        with open(probe, "wb"):
+            pass
+        os.remove(probe)
+    except OSError as exc:
+        raise RecordingError(f"cannot write to {directory}: {exc.strerror or exc}") from exc
+    return path
+
+
+@dataclass
+class TopicRecord:
+    """One recorded topic: its channel, type, offers and counts."""
+
+    name: str
+    type: str
+    channel_id: int
+    offers: list[dict[str, Any]]
+    type_hash: str
+    subscription: Optional[Subscription] = None
+    count: int = 0
+
+
+class Recorder:
+    """Record ``topics`` (all topics when None, found on the graph every ``discovery_period``
+    seconds) of ``node``'s graph into ``directory``. Call :meth:`close` to finish the bag."""
+
+    def __init__(
+        self,
+        node: Node,
+        directory: str,
+        topics: Optional[Iterable[str]] = None,
+        compression: str = "zstd",
+        chunk_size: int = 1 << 20,
+        discovery_period: float = DISCOVERY_PERIOD,
+        exclude: Iterable[str] = DEFAULT_EXCLUDED,
+    ) -> None:
+        if compression not in COMPRESSIONS:
+            raise RecordingError(f"unknown compression {compression!r}: "
+                                 f"one of {', '.join(COMPRESSIONS)}")
+        self.node = node
+        self.directory = prepare_directory(directory)
+        self.compression = compression
+        self.wanted: Optional[set[str]] = (
+            {node.resolve_topic_name(t) for t in topics} if topics is not None else None)
+        self.exclude = set(exclude)
+        self.file_name = f"{os.path.basename(self.directory.rstrip(os.sep)) or 'bag'}_0.mcap"
+        self.path = os.path.join(self.directory, self.file_name)
+        # kept open for the whole recording, closed by close()
+        self._stream: IO[bytes] = open(self.path, "wb")  # noqa: SIM115
+        self.writer = Writer(self._stream, chunk_size=chunk_size,
+                             compression=COMPRESSIONS[compression])
+        self.writer.start(profile="ros2", library="hilare-recorder")
+        self.topics: dict[str, TopicRecord] = {}
+        self._schemas: dict[str, int] = {}
+        self.first_ns: Optional[int] = None
+        self.last_ns: Optional[int] = None
+        self.message_count = 0
+        self.closed = False
+        self.discover()
+        self._timer = node.create_timer(discovery_period, self.discover)
+
+    # -- discovery -----------------------------------------------------------------------
+
+    def _schema_id(self, type_name: str) -> int:
+        if type_name not in self._schemas:
+            try:
+                text = message_definition(type_name)
+            except SchemaError as exc:
+                self.node.get_logger().warning(f"recording {type_name} without schema: {exc}")
+                text = ""
+            self._schemas[type_name] = self.writer.register_schema(
+                name=type_name, encoding=SCHEMA_ENCODING, data=text.encode("utf-8"))
+        return self._schemas[type_name]
+
+    def discover(self) -> None:
+        """Subscribe to each wanted topic that has publishers and is not yet recorded."""
+        if self.closed:
+            return
+        for name, types in self.node.get_topic_names_and_types():
+            if name in self.topics or not types:
+                continue
+            if self.wanted is not None and name not in self.wanted:
+                continue
+            if self.wanted is None and name in self.exclude:
+                continue
+            infos = [i for i in self.node.get_publishers_info_by_topic(name)
+                     if i.topic_type == types[0]]
+            if not infos:
+                continue  # no publisher yet: its QoS is unknown
+            self._subscribe(name, types[0], infos)
+
+    def _subscribe(self, name: str, type_name: str, infos: list[TopicEndpointInfo]) -> None:
+        try:
+            cls = message_class(type_name)
+        except SchemaError as exc:
+            self.node.get_logger().warning(f"not recording {name}: {exc}")
+            self.topics[name] = TopicRecord(name, type_name, -1, [], "")
+            return
+        offers = [qos_to_dict(i.qos_profile) for i in infos]
+        channel_id = self.writer.register_channel(
+            topic=name, message_encoding="cdr", schema_id=self._schema_id(type_name),
+            metadata={
+                "offered_qos_profiles": yaml.safe_dump(offers, sort_keys=False),
+                "topic_type_hash": _type_hash(infos[0]),
+            })
+        record = TopicRecord(name, type_name, channel_id, offers, _type_hash(infos[0]))
+        self.topics[name] = record
+        record.subscription = self.node.create_subscription(
+            cls, name, functools.partial(self._on_message, record),
+            adapted_qos([i.qos_profile for i in infos]), raw=True)
+
+    # -- writing -------------------------------------------------------------------------
+
+    def _on_message(self, record: TopicRecord, data: bytes) -> None:
+        if self.closed:
+            return
+        now = self.node.get_clock().now().nanoseconds
+        self.writer.add_message(channel_id=record.channel_id, log_time=now, data=data,
+                                publish_time=now, sequence=record.count)
+        record.count += 1
+        self.message_count += 1
+        if self.first_ns is None:
+            self.first_ns = now
+        self.last_ns = now
+
+    def close(self) -> None:
+        """Stop recording, finish the MCAP file and write ``metadata.yaml``."""
+        if self.closed:
+            return
+        self.closed = True
+        self.node.destroy_timer(self._timer)
+        for record in self.topics.values():
+            if record.subscription is not None:
+                self.node.destroy_subscription(record.subscription)
+                record.subscription = None
+        self.writer.finish()
+        self._stream.close()
+        with open(os.path.join(self.directory, "metadata.yaml"), "w", encoding="utf-8") as out:
+            yaml.safe_dump(self.metadata(), out, sort_keys=False)
+
+    def metadata(self) -> dict[str, Any]:
+        """The ``metadata.yaml`` content, in the layout of Jazzy's rosbag2 (version 9)."""
+        start = self.first_ns or 0
+        duration = (self.last_ns - start) if self.last_ns is not None else 0
+        topics = [
+            {"topic_metadata": {
+                "name": r.name,
+                "type": r.type,
+                "serialization_format": "cdr",
+                "offered_qos_profiles": r.offers,
+                "type_description_hash": r.type_hash,
+            }, "message_count": r.count}
+            for r in self.topics.values() if r.channel_id >= 0
+        ]
+        return {"rosbag2_bagfile_information": {
+            "version": METADATA_VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": duration},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": self.message_count,
+            "topics_with_message_count": topics,
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [self.file_name],
+            "files": [{
+                "path": self.file_name,
+                "starting_time": {"nanoseconds_since_epoch": start},
+                "duration": {"nanoseconds": duration},
+                "message_count": self.message_count,
+            }],
+            "custom_data": {"hilare.mcap_chunk_compression": self.compression},
+            "ros_distro": os.environ.get("ROS_DISTRO", "jazzy"),
+        }}
