@@ -65,3 +65,22 @@ def test_the_same_scenario_with_every_node_in_its_own_process() -> None:
     result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), processes=True,
                           realtime_factor=1.0)
     assert result.passed, result.report()
+
+
+def test_a_scenario_can_be_recorded(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    out = tmp_path / "run"
+    result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), record=str(out))
+    assert result.passed and result.recording == str(out)
+    metadata = (out / "metadata.yaml").read_text()
+    assert "rosbag2_bagfile_information" in metadata
+    counts: dict[str, int] = {}
+    with open(next(out.glob("*.mcap")), "rb") as stream:
+        for _schema, channel, message in make_reader(stream).iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            last_log_time = message.log_time
+    for topic in ("/scan", "/odom", "/loco/position", "/us/echos", "/sim/truth", "/cmd_vel"):
+        assert counts.get(topic, 0) > 0, (topic, sorted(counts))
+    # log times are simulated time: the whole run lasted result.sim_time seconds
+    assert last_log_time <= (result.sim_time + 0.5) * 1e9

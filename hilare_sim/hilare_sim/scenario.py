@@ -23,6 +23,7 @@ from hilare.genom.poster import STREAM_QOS, PosterReader
 from hilare.laser.node import LaserModule
 from hilare.loco.node import LocoModule
 from hilare.models.geometry import wrap_angle
+from hilare.recording.recorder import Recorder
 from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
 from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
@@ -38,6 +39,7 @@ POSTER_TYPES: dict[str, Any] = {
     "/laser/segments": Segments, "/us_vir/echos": UsEchos,
 }
 DISCOVERY_TIMEOUT = 10.0  # [s] of wall time for the modules' servers to be seen
+RECORD_DISCOVERY = 0.2  # [s] of simulated time between the recorder's looks at the graph
 
 
 @dataclass
@@ -70,6 +72,7 @@ class ScenarioResult:
     checks: list[Check] = field(default_factory=list)
     sim_time: float = 0.0
     wall_time: float = 0.0
+    recording: Optional[str] = None
 
     @property
     def passed(self) -> bool:
@@ -90,6 +93,8 @@ class ScenarioResult:
         for c in self.checks:
             lines.append(f"    [{'ok ' if c.ok else 'FAIL'}] {c.name}: {c.detail}")
         factor = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+        if self.recording:
+            lines.append(f"  recorded to {self.recording}")
         lines.append(f"  {'PASSED' if self.passed else 'FAILED'} in {self.sim_time:.2f} s of "
                      f"simulated time, {self.wall_time:.2f} s of wall time ({factor:.1f}x)")
         return "\n".join(lines)
@@ -200,10 +205,11 @@ class InProcessRuntime:
 
 
 def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None,
-                 processes: bool = False, realtime_factor: float = DEFAULT_REALTIME_FACTOR
-                 ) -> ScenarioResult:
+                 processes: bool = False, realtime_factor: float = DEFAULT_REALTIME_FACTOR,
+                 record: Optional[str] = None) -> ScenarioResult:
     """Run ``scenario`` (in process, or with each node in its own process at most
-    ``realtime_factor`` times faster than real time) and check it."""
+    ``realtime_factor`` times faster than real time) and check it; ``record`` names a new
+    directory to record every topic into (rosbag2-style MCAP, simulated time)."""
     say = printer or (lambda _line: None)
     result = ScenarioResult(scenario)
     began = time.monotonic()
@@ -212,7 +218,10 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
         runtime = ProcessRuntime(scenario, realtime_factor)
     else:
         runtime = InProcessRuntime(scenario)
+    bag: Optional[Recorder] = None
     try:
+        if record is not None:
+            bag = Recorder(runtime.executive, record, discovery_period=RECORD_DISCOVERY)
         clients = {name: ModuleClient(runtime.executive, name) for name in scenario.modules}
         recorder = _Recorder(runtime.executive, scenario.expect.posters_written)
         try:
@@ -231,6 +240,9 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
         result.sim_time = runtime.time
         result.checks = _check(scenario, runtime.time - script_start, recorder)
     finally:
+        if bag is not None:
+            bag.close()
+            result.recording = bag.directory
         runtime.close()
         result.wall_time = time.monotonic() - began
     return result

@@ -22,6 +22,7 @@ def _scenario_run(args: argparse.Namespace) -> int:
     from hilare.testing import isolate_ros_environment
 
     try:
+        from hilare.recording.recorder import RecordingError
         from hilare_sim.scenario import run_scenario
         from hilare_sim.scenario_spec import ScenarioError, load_scenario
     except ImportError as exc:
@@ -35,8 +36,14 @@ def _scenario_run(args: argparse.Namespace) -> int:
         except ScenarioError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        result = run_scenario(scenario, printer=print if args.verbose else None,
-                              processes=args.processes)
+        record = args.record if len(args.files) == 1 or args.record is None else (
+            f"{args.record}_{scenario.name}")
+        try:
+            result = run_scenario(scenario, printer=print if args.verbose else None,
+                                  processes=args.processes, record=record)
+        except RecordingError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         print(result.report())
         failed += not result.passed
     return 1 if failed else 0
@@ -129,6 +136,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--processes", action="store_true",
                      help="start the simulator and each module in its own process (as on the "
                      "robot) instead of in this one")
+    run.add_argument("--record", metavar="DIR",
+                     help="record every topic of the run into the new directory DIR "
+                     "(rosbag2-style MCAP; DIR_<scenario> when several files are given)")
     run.set_defaults(run=_scenario_run)
     record = commands.add_parser(
         "record", help="record topics to a rosbag2-style MCAP directory (ARCHITECTURE §7)",
