@@ -102,6 +102,21 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bag_reindex(args: argparse.Namespace) -> int:
+    from hilare.recording.recorder import RecordingError
+    from hilare.recording.reindex import reindex
+
+    try:
+        result = reindex(args.directory, compression=args.compression)
+    except RecordingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    state = "complete" if result.complete else f"damaged (kept as {result.damaged_copy})"
+    print(f"{result.path}: {result.messages} messages on {result.topics} topics recovered; "
+          f"the original file was {state}; metadata.yaml rewritten")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hilare``."""
     parser = argparse.ArgumentParser(
@@ -140,6 +155,15 @@ def build_parser() -> argparse.ArgumentParser:
                      help="record every topic of the run into the new directory DIR "
                      "(rosbag2-style MCAP; DIR_<scenario> when several files are given)")
     run.set_defaults(run=_scenario_run)
+    bag = commands.add_parser("bag", help="maintenance of recordings")
+    bag_commands = bag.add_subparsers(dest="bag_command", required=True, metavar="ACTION")
+    reindex = bag_commands.add_parser(
+        "reindex", help="rebuild the MCAP summary and metadata.yaml of a recording whose "
+        "recorder died (keeps every complete record)")
+    reindex.add_argument("directory", help="the recording directory")
+    reindex.add_argument("--compression", default="zstd", choices=("zstd", "lz4", "none"),
+                         help="chunk compression of the rebuilt file")
+    reindex.set_defaults(run=_bag_reindex)
     record = commands.add_parser(
         "record", help="record topics to a rosbag2-style MCAP directory (ARCHITECTURE §7)",
         description="Record the given topics (all when --topics is not given) until Ctrl-C "

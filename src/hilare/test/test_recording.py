@@ -242,3 +242,52 @@ def test_info_without_metadata_is_a_clear_error(tmp_path: Path,
     with pytest.raises(BagInfoError, match="not a rosbag2 metadata file"):
         read_bag_info(str(tmp_path))
     assert main(["info", str(tmp_path / "missing")]) == 2
+
+
+# -- reindex ------------------------------------------------------------------------------------
+
+def test_reindex_recovers_the_complete_chunks_of_a_killed_recording(
+        harness: RosHarness, tmp_path: Path) -> None:
+    from hilare.recording.reindex import reindex
+
+    bag = tmp_path / "killed"
+    pub = harness.node("reindex_pub")
+    scan_pub = pub.create_publisher(LaserScan, SCAN_TOPIC, STREAM_QOS)
+    recorder = Recorder(harness.node("reindex_rec"), str(bag), topics=[SCAN_TOPIC],
+                        compression="none", chunk_size=512, discovery_period=0.05)
+    harness.wait(lambda: SCAN_TOPIC in recorder.topics, what="the recorder to subscribe")
+    harness.wait(lambda: scan_pub.get_subscription_count() >= 1, what="scan match")
+    scans = [_scan(i) for i in range(60)]
+    for msg in scans:
+        scan_pub.publish(msg)
+    harness.wait(lambda: recorder.topics[SCAN_TOPIC].count == 60, what="all scans")
+    recorder.close()
+    mcap_file = bag / "killed_0.mcap"
+    data = mcap_file.read_bytes()
+    mcap_file.write_bytes(data[: len(data) * 6 // 10])  # killed: no summary, a cut chunk
+    (bag / "metadata.yaml").unlink()
+
+    result = reindex(str(bag))
+    assert not result.complete and result.damaged_copy is not None
+    assert os.path.getsize(result.damaged_copy) == len(data) * 6 // 10
+    assert 10 <= result.messages < 60  # the complete chunks, not the cut one
+    with open(mcap_file, "rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == result.messages
+        recovered = [deserialize_message(m.data, LaserScan)
+                     for _s, _c, m in reader.iter_messages()]
+    # the recovered messages are the first ones published, intact and in order
+    assert [list(m.ranges) for m in recovered] == [list(m.ranges) for m in
+                                                   scans[: len(recovered)]]
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["message_count"] == result.messages
+    assert meta["topics_with_message_count"][0]["topic_metadata"]["name"] == SCAN_TOPIC
+    assert read_bag_info(str(bag)).message_count == result.messages
+
+
+def test_reindex_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                         ) -> None:
+    assert main(["bag", "reindex", str(tmp_path)]) == 2
+    assert "no .mcap file" in capsys.readouterr().err

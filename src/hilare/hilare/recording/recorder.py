@@ -235,34 +235,54 @@ class Recorder:
 
     def metadata(self) -> dict[str, Any]:
         """The ``metadata.yaml`` content, in the layout of Jazzy's rosbag2 (version 9)."""
-        start = self.first_ns or 0
-        duration = (self.last_ns - start) if self.last_ns is not None else 0
-        topics = [
+        topics = [TopicSummary(r.name, r.type, r.offers, r.type_hash, r.count)
+                  for r in self.topics.values() if r.channel_id >= 0]
+        return bag_metadata(self.file_name, topics, self.first_ns, self.last_ns,
+                            self.compression)
+
+
+@dataclass
+class TopicSummary:
+    """What ``metadata.yaml`` says of one topic."""
+
+    name: str
+    type: str
+    offers: list[dict[str, Any]]
+    type_hash: str
+    count: int
+
+
+def bag_metadata(file_name: str, topics: Sequence[TopicSummary], first_ns: Optional[int],
+                 last_ns: Optional[int], compression: str) -> dict[str, Any]:
+    """``metadata.yaml`` for one MCAP file, in the layout of Jazzy's rosbag2 (version 9)."""
+    start = first_ns or 0
+    duration = (last_ns - start) if last_ns is not None else 0
+    count = sum(t.count for t in topics)
+    return {"rosbag2_bagfile_information": {
+        "version": METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": count,
+        "topics_with_message_count": [
             {"topic_metadata": {
-                "name": r.name,
-                "type": r.type,
+                "name": t.name,
+                "type": t.type,
                 "serialization_format": "cdr",
-                "offered_qos_profiles": r.offers,
-                "type_description_hash": r.type_hash,
-            }, "message_count": r.count}
-            for r in self.topics.values() if r.channel_id >= 0
-        ]
-        return {"rosbag2_bagfile_information": {
-            "version": METADATA_VERSION,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
+                "offered_qos_profiles": t.offers,
+                "type_description_hash": t.type_hash,
+            }, "message_count": t.count}
+            for t in topics
+        ],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [file_name],
+        "files": [{
+            "path": file_name,
             "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": self.message_count,
-            "topics_with_message_count": topics,
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [self.file_name],
-            "files": [{
-                "path": self.file_name,
-                "starting_time": {"nanoseconds_since_epoch": start},
-                "duration": {"nanoseconds": duration},
-                "message_count": self.message_count,
-            }],
-            "custom_data": {"hilare.mcap_chunk_compression": self.compression},
-            "ros_distro": os.environ.get("ROS_DISTRO", "jazzy"),
-        }}
+            "duration": {"nanoseconds": duration},
+            "message_count": count,
+        }],
+        "custom_data": {"hilare.mcap_chunk_compression": compression},
+        "ros_distro": os.environ.get("ROS_DISTRO", "jazzy"),
+    }}
