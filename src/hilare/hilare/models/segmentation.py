@@ -356,15 +356,17 @@ def _validate_scan(angles: ArrayLike, ranges: ArrayLike) -> tuple[FloatArray, Fl
     return a, r
 
 
-def _valid_beams(ranges: FloatArray, params: ScanSegmentationParams) -> NDArray[np.bool_]:
+def _usable(ranges: FloatArray, min_range: float, max_range: float) -> NDArray[np.bool_]:
     """Mask of usable ranges: finite, positive, inside ``[min_range, max_range]``."""
     with np.errstate(invalid="ignore"):
         return np.asarray(
-            np.isfinite(ranges)
-            & (ranges > 0.0)
-            & (ranges >= params.min_range)
-            & (ranges <= params.max_range)
+            np.isfinite(ranges) & (ranges > 0.0) & (ranges >= min_range) & (ranges <= max_range)
         )
+
+
+def _valid_beams(ranges: FloatArray, params: ScanSegmentationParams) -> NDArray[np.bool_]:
+    """Usable laser beams."""
+    return _usable(ranges, params.min_range, params.max_range)
 
 
 def _split_runs(
@@ -782,14 +784,8 @@ def _validate_sonar(
 
 
 def _echo_mask(ranges: FloatArray, params: SonarSegmentationParams) -> NDArray[np.bool_]:
-    """Which sensors returned a usable echo (finite, positive, inside the range limits)."""
-    with np.errstate(invalid="ignore"):
-        return np.asarray(
-            np.isfinite(ranges)
-            & (ranges > 0.0)
-            & (ranges >= params.min_range)
-            & (ranges <= params.max_range)
-        )
+    """Which sensors returned a usable echo."""
+    return _usable(ranges, params.min_range, params.max_range)
 
 
 def sonar_echo_points(ranges: ArrayLike, sensor_poses: ArrayLike) -> FloatArray:
