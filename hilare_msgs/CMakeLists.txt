@@ -7,6 +7,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
 
 file(GLOB msg_files RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_DEPENDS msg/*.msg)
 file(GLOB srv_files RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_DEPENDS srv/*.srv)
@@ -14,7 +15,7 @@ file(GLOB action_files RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}" CONFIGURE_DEPENDS 
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${msg_files} ${srv_files} ${action_files}
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs nav_msgs
 )
 
 # The PyPI ros-jazzy-* wheels export the include directories of the machine that built them
