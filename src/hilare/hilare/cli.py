@@ -117,6 +117,24 @@ def _bag_reindex(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from hilare.recording.replay_options import ReplayError, ReplayOptions, parse_remaps
+
+    try:
+        options = ReplayOptions(
+            path=args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
+            exclude=args.exclude, remaps=parse_remaps(args.remap or []),
+            start_offset=args.start_offset, duration=args.duration,
+            clock_hz=args.clock or 0.0, delay=args.delay, start_paused=args.start_paused,
+            quiet=args.quiet, qos_overrides_path=args.qos_profile_overrides_path)
+    except ReplayError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    from hilare.recording.replay import run_replay
+
+    return run_replay(options)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hilare``."""
     parser = argparse.ArgumentParser(
@@ -176,6 +194,41 @@ def build_parser() -> argparse.ArgumentParser:
     record.add_argument("--use-sim-time", action="store_true",
                         help="date messages with /clock instead of the wall clock")
     record.set_defaults(run=_record)
+    replay = commands.add_parser(
+        "replay", help="publish a recording again with its timing and QoS (ARCHITECTURE §7)",
+        description="Publish the recorded messages of DIR (a recording directory or an .mcap "
+        "file) with their recorded timing and each topic's recorded QoS (latched posters stay "
+        "latched), like ros2 bag play. Controls: services /hilare_player/{pause,resume,"
+        "toggle_paused,play_next,is_paused} (std_srvs/Trigger), parameter rate; on a "
+        "terminal space, s, up/down, q. Exit code 2 when DIR or an option is unusable, 1 "
+        "when the replay stopped on an error.")
+    replay.add_argument("bag", metavar="DIR", help="recording directory or .mcap file")
+    replay.add_argument("-r", "--rate", type=float, default=1.0,
+                        help="rate factor (> 0; default 1: recorded timing)")
+    replay.add_argument("-l", "--loop", action="store_true", help="start again at the end")
+    replay.add_argument("--topics", nargs="+", metavar="TOPIC",
+                        help="replay only these recorded topics")
+    replay.add_argument("--exclude", metavar="REGEX",
+                        help="do not replay the topics this regular expression matches in full")
+    replay.add_argument("-m", "--remap", action="append", metavar="OLD:=NEW",
+                        help="publish recorded topic OLD on NEW (repeatable)")
+    replay.add_argument("--start-offset", type=float, default=0.0, metavar="S",
+                        help="start S recorded seconds into the recording")
+    replay.add_argument("--duration", type=float, metavar="S",
+                        help="play only S recorded seconds (from the start offset)")
+    # const: rosbag2's default frequency (replay_options.DEFAULT_CLOCK_HZ)
+    replay.add_argument("--clock", type=float, nargs="?", const=40.0, metavar="HZ",
+                        help="publish /clock from the recorded timeline at HZ (default 40), "
+                        "for nodes with use_sim_time")
+    replay.add_argument("-d", "--delay", type=float, default=0.0, metavar="S",
+                        help="wait S wall seconds before playing (lets readers connect)")
+    replay.add_argument("-p", "--start-paused", action="store_true",
+                        help="start paused (resume with space or ~/resume)")
+    replay.add_argument("-q", "--quiet", action="store_true", help="no progress line")
+    replay.add_argument("--qos-profile-overrides-path", metavar="FILE",
+                        help="YAML {topic: {reliability, durability, history, depth, ...}} "
+                        "offered instead of the recorded QoS")
+    replay.set_defaults(run=_replay)
     info = commands.add_parser(
         "info", help="summarize a recording: duration, topics, counts, types, QoS, size",
         description="Read DIR/metadata.yaml (or the MCAP summary when it is missing or "
