@@ -14,7 +14,7 @@ from hilare.viz.conversions import (
     band_bubbles,
     marker_array,
     marker_msg,
-    planar_force,
+    planar_forces,
     range_sample,
     sonar_index,
     spec_from_marker,
@@ -96,10 +96,16 @@ def test_sonar_marker_is_a_fan_of_triangles_per_cone() -> None:
 
 
 def test_force_and_band_markers() -> None:
-    arrow = mk.force_marker([1.0, 1.0], [2.0, 0.0], metres_per_unit=0.5)
-    assert arrow.points == pytest.approx(np.array([[1.0, 1.0], [2.0, 1.0]]))
-    assert mk.force_marker([1.0, 1.0], [0.0, 0.0]).empty
-    assert mk.force_marker([1.0, 1.0], [math.nan, 0.0]).empty
+    arrows = mk.force_markers([1.0, 1.0], {"repulsion": [2.0, 0.0], "attraction": [0.0, 0.0],
+                                           "torque_like": [math.nan, 0.0]},
+                              metres_per_unit=0.5)
+    by_name = {a.id: a for a in arrows}
+    names = list(mk.FORCE_COLORS)
+    repulsion = by_name[names.index("repulsion")]
+    assert repulsion.points == pytest.approx(np.array([[1.0, 1.0], [2.0, 1.0]]))
+    assert repulsion.color == mk.FORCE_COLORS["repulsion"]
+    assert by_name[names.index("attraction")].empty  # zero force
+    assert by_name[len(names)].empty  # unknown name after the known ones; NaN draws nothing
     bubbles, path = mk.band_markers([[0.0, 0.0], [1.0, 0.0], [math.nan, 0.0]],
                                     [0.5, 0.25, 1.0])
     assert path.points == pytest.approx(np.array([[0.0, 0.0], [1.0, 0.0]]))
@@ -156,20 +162,33 @@ def test_message_readers_are_tolerant_of_unknown_types() -> None:
     assert sonar_index("sonar_12") == 12
     assert sonar_index("laser") is None
     header = SimpleNamespace(frame_id="odom", stamp=SimpleNamespace(sec=1, nanosec=0))
-    frame, vector = planar_force(SimpleNamespace(header=header,  # type: ignore[misc]
-                                                 vector=SimpleNamespace(x=1.0, y=2.0, z=0.0)))
+    avoid = SimpleNamespace(header=header, control_x=1.0, control_y=2.0, attraction_x=0.5,
+                            attraction_y=0.0, repulsion_x=0.0, repulsion_y=-0.5, torque=0.0)
+    forces = planar_forces(avoid)
+    assert forces is not None
+    frame, origin, vectors = forces
     assert frame == "odom"
-    assert vector.tolist() == [1.0, 2.0]
-    frame, vector = planar_force(SimpleNamespace(fx=0.5, fy=-0.5))  # type: ignore[misc]
-    assert frame == "base_link"  # no header: the robot frame
-    assert planar_force(SimpleNamespace(data=1.0)) is None
-    centres, radii = band_bubbles(SimpleNamespace(bubbles=[  # type: ignore[misc]
+    assert origin is not None
+    assert origin.tolist() == [1.0, 2.0]
+    assert vectors["repulsion"].tolist() == [0.0, -0.5]
+    forces = planar_forces(SimpleNamespace(header=header,
+                                           vector=SimpleNamespace(x=1.0, y=2.0, z=0.0)))
+    assert forces is not None
+    assert forces[1] is None  # at the robot's reference point
+    assert forces[2]["force"].tolist() == [1.0, 2.0]
+    forces = planar_forces(SimpleNamespace(fx=0.5, fy=-0.5))
+    assert forces is not None
+    assert forces[0] == "base_link"  # no header: the robot frame
+    assert planar_forces(SimpleNamespace(data=1.0)) is None
+    bubbles = band_bubbles(SimpleNamespace(bubbles=[
         SimpleNamespace(x=1.0, y=2.0, radius=0.3), SimpleNamespace(x=2.0, y=2.0, r=0.4)]))
+    assert bubbles is not None
+    centres, radii = bubbles
     assert centres.tolist() == [[1.0, 2.0], [2.0, 2.0]]
     assert radii.tolist() == [0.3, 0.4]
-    centres, radii = band_bubbles(SimpleNamespace(  # type: ignore[misc]
-        x=[0.0, 1.0], y=[0.0, 0.0], radii=[0.1, 0.2]))
-    assert radii.tolist() == [0.1, 0.2]
+    bubbles = band_bubbles(SimpleNamespace(x=[0.0, 1.0], y=[0.0, 0.0], radii=[0.1, 0.2]))
+    assert bubbles is not None
+    assert bubbles[1].tolist() == [0.1, 0.2]
     assert band_bubbles(SimpleNamespace(x=[0.0], y=[0.0])) is None  # no radius
     assert band_bubbles(SimpleNamespace(bubbles=[SimpleNamespace(x=1.0)])) is None
     stamp = SimpleNamespace(sec=2, nanosec=0)
@@ -228,11 +247,11 @@ def test_live_scene_sonar_window_staleness_and_bad_poses() -> None:
 def test_live_scene_force_and_band_layers_once_received() -> None:
     scene = _scene()
     scene.add_truth(1.0, Pose2D(1.0, 2.0, math.pi / 2.0))
-    scene.set_force(ForceSample(1.0, "base_link", np.array([2.0, 0.0])))
+    scene.set_force(ForceSample(1.0, "base_link", None, {"force": np.array([2.0, 0.0])}))
     scene.set_band(BandSample(1.0, "map", np.array([[1.0, 2.0], [2.0, 2.0]]),
                               np.array([0.2, 0.3])))
     layers = _by_ns(scene.robot_markers())
-    arrow = layers[mk.NS_FORCE].points
+    arrow = layers[mk.NS_FORCE].points  # the one force, at the robot
     assert arrow[0] == pytest.approx([1.0, 2.0])
     assert arrow[1][0] == pytest.approx(1.0)
     assert arrow[1][1] > 2.0  # the robot's x axis points along map +y

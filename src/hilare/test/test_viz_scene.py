@@ -10,6 +10,7 @@ from hilare.models.world import World
 from hilare.viz.scene import (
     BandSample,
     ForceSample,
+    PoseLookup,
     PoseTrack,
     RangeSample,
     ScanSample,
@@ -143,7 +144,7 @@ def test_world_sketch_of_a_moving_obstacle_follows_it() -> None:
     assert later.known_triangles[..., 0].mean() == pytest.approx(2.0)
 
 
-def _lookup(pose: Pose2D):  # type: ignore[no-untyped-def]
+def _lookup(pose: Pose2D) -> PoseLookup:
     return lambda t: pose if 0.0 <= t <= 10.0 else None
 
 
@@ -172,15 +173,19 @@ def test_segments_use_the_pose_at_their_date_before_the_carried_acquisition_pose
 
 def test_force_and_band_frames() -> None:
     pose_at = _lookup(Pose2D(1.0, 1.0, QUARTER))
-    origin, vector = force_in_map(ForceSample(1.0, "base_link", np.array([1.0, 0.0])),
-                                  pose_at)  # type: ignore[misc]
-    assert origin == pytest.approx([1.0, 1.0])
-    assert vector == pytest.approx([0.0, 1.0])  # robot x axis is map +y
-    _, vector = force_in_map(ForceSample(1.0, "map", np.array([1.0, 0.0])),
-                             pose_at)  # type: ignore[misc]
-    assert vector == pytest.approx([1.0, 0.0])
-    assert force_in_map(ForceSample(1.0, "camera", np.array([1.0, 0.0])), pose_at) is None
-    centres, radii = band_in_map(BandSample(1.0, "base_link", np.array([[1.0, 0.0]]),
-                                            np.array([0.3])), pose_at)  # type: ignore[misc]
-    assert centres == pytest.approx(np.array([[1.0, 2.0]]))
-    assert radii.tolist() == [0.3]
+    at_robot = force_in_map(ForceSample(1.0, "base_link", None, {"force": np.array([1.0, 0.0])}),
+                            pose_at)
+    assert at_robot is not None
+    assert at_robot[0] == pytest.approx([1.0, 1.0])  # the robot's reference point
+    assert at_robot[1]["force"] == pytest.approx([0.0, 1.0])  # robot x axis is map +y
+    at_point = force_in_map(ForceSample(1.0, "odom", np.array([1.3, 1.0]),
+                                        {"repulsion": np.array([-1.0, 0.0])}), pose_at)
+    assert at_point is not None
+    assert at_point[0] == pytest.approx([1.3, 1.0])  # odom ≈ map: kept as it is
+    assert at_point[1]["repulsion"] == pytest.approx([-1.0, 0.0])
+    assert force_in_map(ForceSample(1.0, "camera", None, {"force": np.ones(2)}), pose_at) is None
+    band = band_in_map(BandSample(1.0, "base_link", np.array([[1.0, 0.0]]), np.array([0.3])),
+                       pose_at)
+    assert band is not None
+    assert band[0] == pytest.approx(np.array([[1.0, 2.0]]))
+    assert band[1].tolist() == [0.3]

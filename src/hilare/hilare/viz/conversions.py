@@ -1,9 +1,9 @@
 """The one place that knows both ROS messages and the viz core types: markers to and from
 ``visualization_msgs/Marker``, and the pieces of sensor and poster messages the drawings use.
 
-Avoid's force and Band's state have no message type yet: :func:`planar_force` and
-:func:`band_bubbles` read them by field name from whatever type the topic has (documented
-there), and return None for a type they do not recognise.
+Avoid's force poster is ``hilare_msgs/AvoidForce``; Band's state has no message type yet.
+:func:`planar_forces` and :func:`band_bubbles` read them by field name from whatever type the
+topic has (documented there), and return None for a type they do not recognise.
 """
 
 from __future__ import annotations
@@ -139,25 +139,33 @@ def _xy(value: Any) -> Optional[FloatArray]:
         return None
 
 
-def planar_force(msg: Any) -> Optional[tuple[str, FloatArray]]:
-    """``(frame_id, (fx, fy))`` of a force message, or None when the type is not one of:
+def planar_forces(msg: Any
+                  ) -> Optional[tuple[str, Optional[FloatArray], dict[str, FloatArray]]]:
+    """``(frame_id, origin, {name: (fx, fy)})`` of a force message, or None when the type is
+    not one of: ``hilare_msgs/AvoidForce`` (attraction and repulsion at the control point),
     ``geometry_msgs/Vector3Stamped`` (``vector``), ``geometry_msgs/WrenchStamped``
-    (``wrench.force``), or any type with a ``force`` vector or ``fx``/``fy`` fields. An empty
-    or missing frame means ``base_link``."""
+    (``wrench.force``), or any type with a ``force`` vector or ``fx``/``fy`` fields (those
+    three at the robot's reference point: origin None). An empty or missing frame means
+    ``base_link``."""
     header = getattr(msg, "header", None)
     frame = str(getattr(header, "frame_id", "") or "base_link")
+    try:
+        if all(hasattr(msg, f) for f in ("control_x", "attraction_x", "repulsion_x")):
+            origin = np.array([float(msg.control_x), float(msg.control_y)])
+            return frame, origin, {
+                "attraction": np.array([float(msg.attraction_x), float(msg.attraction_y)]),
+                "repulsion": np.array([float(msg.repulsion_x), float(msg.repulsion_y)])}
+        if hasattr(msg, "fx") and hasattr(msg, "fy"):
+            return frame, None, {"force": np.array([float(msg.fx), float(msg.fy)])}
+    except (TypeError, ValueError):
+        return None
     for candidate in (getattr(msg, "vector", None),
                       getattr(getattr(msg, "wrench", None), "force", None),
                       getattr(msg, "force", None)):
         if candidate is not None:
             value = _xy(candidate)
             if value is not None:
-                return frame, value
-    if hasattr(msg, "fx") and hasattr(msg, "fy"):
-        try:
-            return frame, np.array([float(msg.fx), float(msg.fy)], dtype=np.float64)
-        except (TypeError, ValueError):
-            return None
+                return frame, None, {"force": value}
     return None
 
 
@@ -260,12 +268,12 @@ def _dated(msg: Any, received: float) -> float:
 
 
 def force_sample(msg: Any, received: float) -> Optional[ForceSample]:
-    """A force message as a sample (see :func:`planar_force`), dated by its header or else by
-    ``received`` [s]; None for an unknown type."""
-    force = planar_force(msg)
-    if force is None:
+    """A force message as a sample (see :func:`planar_forces`), dated by its header or else
+    by ``received`` [s]; None for an unknown type."""
+    forces = planar_forces(msg)
+    if forces is None:
         return None
-    return ForceSample(_dated(msg, received), force[0], force[1])
+    return ForceSample(_dated(msg, received), forces[0], forces[1], forces[2])
 
 
 def band_sample(msg: Any, received: float) -> Optional[BandSample]:

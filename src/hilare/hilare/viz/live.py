@@ -176,10 +176,11 @@ class LiveScene:
             out.append(mk.segments_marker(ns, drawn, color))
         if self.force is not None:
             placed = force_in_map(self.force, self.pose_at) if fresh(self.force.stamp) else None
-            if placed is None:  # a zero force draws nothing
-                out.append(mk.force_marker((0.0, 0.0), (0.0, 0.0)))
+            if placed is None:  # zero forces draw nothing
+                zero = dict.fromkeys(self.force.vectors, np.zeros(2))
+                out += mk.force_markers(np.zeros(2), zero)
             else:
-                out.append(mk.force_marker(placed[0], placed[1], FORCE_METRES_PER_UNIT))
+                out += mk.force_markers(placed[0], placed[1], FORCE_METRES_PER_UNIT)
         if self.band is not None:
             bubbles = band_in_map(self.band, self.pose_at) if fresh(self.band.stamp) else None
             out += mk.band_markers(*(bubbles if bubbles is not None

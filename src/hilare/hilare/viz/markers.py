@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,7 +60,13 @@ LASER_COLOR: Rgba = (0.85, 0.10, 0.10, 1.0)
 SONAR_COLOR: Rgba = (0.15, 0.65, 0.85, 0.30)
 LASER_SEGMENT_COLOR: Rgba = (0.60, 0.0, 0.30, 1.0)
 US_SEGMENT_COLOR: Rgba = (0.0, 0.55, 0.35, 1.0)
-FORCE_COLOR: Rgba = (0.95, 0.60, 0.0, 1.0)
+FORCE_COLORS: dict[str, Rgba] = {
+    "force": (0.95, 0.60, 0.0, 1.0),
+    "attraction": (0.10, 0.60, 0.10, 1.0),
+    "repulsion": (0.85, 0.10, 0.10, 1.0),
+}
+"""Arrow colour per force name; the order gives the marker ids."""
+OTHER_FORCE_COLOR: Rgba = (0.5, 0.5, 0.5, 1.0)
 BUBBLE_COLOR: Rgba = (0.45, 0.20, 0.75, 0.9)
 
 # Widths [m] (line width, point size, arrow shaft diameter).
@@ -261,17 +267,25 @@ def segments_marker(ns: str, segments: ArrayLike, color: Rgba) -> MarkerSpec:
                       z=Z_SEGMENT)
 
 
-def force_marker(origin: ArrayLike, vector: ArrayLike, metres_per_unit: float = 1.0
-                 ) -> MarkerSpec:
-    """An ARROW from ``origin`` along ``vector`` (map frame) scaled by ``metres_per_unit``
-    (Avoid's resulting force, [K ch. 1]); a zero or non-finite force draws nothing."""
+def force_markers(origin: ArrayLike, vectors: Mapping[str, ArrayLike],
+                  metres_per_unit: float = 1.0) -> list[MarkerSpec]:
+    """One ARROW per named force from ``origin`` (map frame), scaled by ``metres_per_unit``
+    (Avoid's attraction and repulsion, [K ch. 1]); a zero or non-finite force draws nothing.
+    Ids follow :data:`FORCE_COLORS` (other names after them, sorted), so each force keeps its
+    marker from one publication to the next."""
     o = np.asarray(origin, dtype=np.float64).reshape(2)
-    v = np.asarray(vector, dtype=np.float64).reshape(2) * metres_per_unit
-    if not (np.all(np.isfinite(o)) and np.all(np.isfinite(v))) or not np.any(v):
-        return MarkerSpec(NS_FORCE, 0, "arrow", np.zeros((0, 2)), FORCE_COLOR, FORCE_WIDTH,
-                          z=Z_FORCE)
-    return MarkerSpec(NS_FORCE, 0, "arrow", np.stack([o, o + v]), FORCE_COLOR, FORCE_WIDTH,
-                      z=Z_FORCE)
+    names = list(FORCE_COLORS) + sorted(set(vectors) - set(FORCE_COLORS))
+    out = []
+    for marker_id, name in enumerate(names):
+        if name not in vectors:
+            continue
+        v = np.asarray(vectors[name], dtype=np.float64).reshape(2) * metres_per_unit
+        drawable = bool(np.all(np.isfinite(o)) and np.all(np.isfinite(v)) and np.any(v))
+        out.append(MarkerSpec(NS_FORCE, marker_id, "arrow",
+                              np.stack([o, o + v]) if drawable else np.zeros((0, 2)),
+                              FORCE_COLORS.get(name, OTHER_FORCE_COLOR), FORCE_WIDTH,
+                              text=name, z=Z_FORCE))
+    return out
 
 
 def band_markers(centres: ArrayLike, radii: ArrayLike) -> list[MarkerSpec]:

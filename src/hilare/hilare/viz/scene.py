@@ -336,11 +336,19 @@ class SegmentsSample:
 
 @dataclass(frozen=True, eq=False)
 class ForceSample:
-    """A planar force (Avoid) in ``frame`` (``base_link``, ``odom`` or ``map``)."""
+    """Avoid's planar forces in ``frame`` (``base_link``, ``odom`` or ``map``).
+
+    Attributes:
+        origin: (2,) where the forces apply, in ``frame`` (Avoid: the control point, [K ch.
+            1.5]); None for the robot's reference point.
+        vectors: named force vectors (2,) in ``frame``, e.g. ``attraction`` and ``repulsion``
+            ([K ch. 1]: F = F_g + ΣF_rep).
+    """
 
     stamp: float
     frame: str
-    vector: FloatArray
+    origin: Optional[FloatArray]
+    vectors: Mapping[str, FloatArray]
 
 
 @dataclass(frozen=True, eq=False)
@@ -408,16 +416,25 @@ def frame_pose(frame: str, stamp: float, pose_at: PoseLookup) -> Optional[Pose2D
 
 
 def force_in_map(sample: ForceSample, pose_at: PoseLookup
-                 ) -> Optional[tuple[FloatArray, FloatArray]]:
-    """``(origin, vector)`` in ``map``: the force applied at the robot's reference point, its
-    direction rotated from ``sample.frame``; None when the robot pose is unknown."""
-    robot = pose_at(sample.stamp)
+                 ) -> Optional[tuple[FloatArray, dict[str, FloatArray]]]:
+    """``(origin, vectors)`` in ``map``: the point the forces apply at and each force rotated
+    from ``sample.frame``; None when a pose it needs is unknown."""
     frame = frame_pose(sample.frame, sample.stamp, pose_at)
-    if robot is None or frame is None:
+    if frame is None:
         return None
+    if sample.origin is None:
+        robot = pose_at(sample.stamp)
+        if robot is None:
+            return None
+        origin = robot.position
+    else:
+        origin = frame.transform_points(np.asarray(sample.origin, dtype=np.float64).reshape(2))
     c, s = math.cos(frame.theta), math.sin(frame.theta)
-    fx, fy = (float(v) for v in np.asarray(sample.vector, dtype=np.float64).reshape(2))
-    return robot.position, np.array([c * fx - s * fy, s * fx + c * fy])
+    vectors = {}
+    for name, vector in sample.vectors.items():
+        fx, fy = (float(v) for v in np.asarray(vector, dtype=np.float64).reshape(2))
+        vectors[name] = np.array([c * fx - s * fy, s * fx + c * fy])
+    return origin, vectors
 
 
 def band_in_map(sample: BandSample, pose_at: PoseLookup
