@@ -1,0 +1,136 @@
+"""Real/virtual matching: which perceived obstacles belong to the known map ([K] §2.3.2).
+
+Real measures and virtual ones (US_VIR, computed from the map at the same pose, §2.3.1) are
+segmented the same way and compared in the robot frame, memoryless, every cycle (Fig. 2.9).
+A real segment ``s`` matches a virtual one ``s_v`` when, after orienting ``s_v`` so that
+``s · s_v ≥ 0`` (``d1`` joins the starts, ``d2`` the ends; digest §4.7 reconstruction):
+
+    (1) |K(s ∧ d1)|/2 + |K(s_v ∧ d2)|/2 ≤ ε_s (|s_v| + |s|)     area between them
+    (2) |d1| + |d2| ≤ |s_v| + |s| + 2 ε_d                       longitudinal gap
+    (3) arccos(s_v · s / (|s_v| |s|)) ≤ ε_θ                      near-collinear
+
+For equal overlapping segments offset by ``h``, (1) reads ``h ≤ 2 ε_s``; for collinear ones with
+a gap ``g``, (2) reads ``g ≤ ε_d``. Points match by distance (proposal: a real point also counts
+as known when it lies within the tolerance of a virtual segment, because real and virtual
+segmentations need not split the same echoes the same way).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hilare.models.geometry import FloatArray
+from hilare_avoid.obstacles import ObstacleSet, as_rows
+from hilare_avoid.params import AvoidParams
+
+BoolArray = NDArray[np.bool_]
+
+
+def segment_match_matrix(
+    real: FloatArray, virtual: FloatArray, eps_s: float, eps_d: float, eps_theta: float
+) -> BoolArray:
+    """(n, k) matrix: real segment i matches virtual segment j by the three tests of Fig. 2.9."""
+    n, k = real.shape[0], virtual.shape[0]
+    if n == 0 or k == 0:
+        return np.zeros((n, k), dtype=bool)
+    s = (real[:, 2:] - real[:, :2])[:, None, :]                 # (n, 1, 2)
+    sv = (virtual[:, 2:] - virtual[:, :2])[None, :, :]          # (1, k, 2)
+    dot = (s * sv).sum(axis=2)                                   # (n, k)
+    flip = dot < 0.0
+    # reorient s_v: swap its ends where s · s_v < 0
+    start_v = np.where(flip[..., None], virtual[None, :, 2:], virtual[None, :, :2])
+    end_v = np.where(flip[..., None], virtual[None, :, :2], virtual[None, :, 2:])
+    sv_oriented = end_v - start_v                                # (n, k, 2)
+    d1 = start_v - real[:, None, :2]
+    d2 = end_v - real[:, None, 2:]
+    len_s = np.hypot(s[..., 0], s[..., 1])                       # (n, 1)
+    len_v = np.hypot(sv[..., 0], sv[..., 1])                     # (1, k)
+    area = 0.5 * np.abs(s[..., 0] * d1[..., 1] - s[..., 1] * d1[..., 0]) + 0.5 * np.abs(
+        sv_oriented[..., 0] * d2[..., 1] - sv_oriented[..., 1] * d2[..., 0]
+    )
+    test_area = area <= eps_s * (len_v + len_s)
+    gap = np.hypot(d1[..., 0], d1[..., 1]) + np.hypot(d2[..., 0], d2[..., 1])
+    test_gap = gap <= len_v + len_s + 2.0 * eps_d
+    cos_angle = np.abs(dot) / np.maximum(len_s * len_v, 1e-300)
+    test_angle = np.arccos(np.clip(cos_angle, -1.0, 1.0)) <= eps_theta
+    return test_area & test_gap & test_angle
+
+
+def match_segments(
+    real: ArrayLike, virtual: ArrayLike, eps_s: float, eps_d: float, eps_theta: float
+) -> BoolArray:
+    """(n,) True where real segment i matches some virtual segment (§2.3.2, Fig. 2.9).
+
+    Raises:
+        ValueError: an array is not (·, 4) or a tolerance is negative.
+    """
+    if min(eps_s, eps_d, eps_theta) < 0.0:
+        raise ValueError(f"tolerances must be >= 0, got {eps_s}, {eps_d}, {eps_theta}")
+    r = as_rows(real, 4, "real segments")
+    v = as_rows(virtual, 4, "virtual segments")
+    return np.asarray(segment_match_matrix(r, v, eps_s, eps_d, eps_theta).any(axis=1))
+
+
+def match_points(real: ArrayLike, virtual: ArrayLike, tol: float) -> BoolArray:
+    """(m,) True where real point i lies within ``tol`` of some virtual point.
+
+    Raises:
+        ValueError: an array is not (·, 2) or ``tol`` is negative.
+    """
+    if tol < 0.0:
+        raise ValueError(f"tol must be >= 0, got {tol}")
+    r = as_rows(real, 2, "real points")
+    v = as_rows(virtual, 2, "virtual points")
+    if r.shape[0] == 0 or v.shape[0] == 0:
+        return np.zeros(r.shape[0], dtype=bool)
+    diff = r[:, None, :] - v[None, :, :]
+    return np.asarray(((diff * diff).sum(axis=2) <= tol * tol).any(axis=1))
+
+
+def points_near_segments(points: FloatArray, segments: FloatArray, tol: float) -> BoolArray:
+    """(m,) True where a point lies within ``tol`` of some segment."""
+    m, k = points.shape[0], segments.shape[0]
+    if m == 0 or k == 0:
+        return np.zeros(m, dtype=bool)
+    a = segments[None, :, :2]
+    e = segments[None, :, 2:] - segments[None, :, :2]
+    rel = points[:, None, :] - a
+    length2 = np.maximum((e * e).sum(axis=2), 1e-300)
+    t = np.clip((rel * e).sum(axis=2) / length2, 0.0, 1.0)
+    diff = rel - t[..., None] * e
+    return np.asarray(((diff * diff).sum(axis=2) <= tol * tol).any(axis=1))
+
+
+def classify(
+    obstacles: ObstacleSet,
+    virtual_segments: ArrayLike,
+    virtual_points: ArrayLike,
+    params: AvoidParams,
+) -> ObstacleSet:
+    """The obstacles with their known flags set by matching against the virtual measures.
+
+    Segments: the three tests with ``ε_s, ε_d, ε_θ``; points: within ``ε_p`` of a virtual point
+    or a virtual segment. Everything unmatched is unknown (so it gets the larger ``d0i``).
+    """
+    vs = as_rows(virtual_segments, 4, "virtual segments")
+    vp = as_rows(virtual_points, 2, "virtual points")
+    vs = vs[np.isfinite(vs).all(axis=1)]
+    vp = vp[np.isfinite(vp).all(axis=1)]
+    seg_known = np.asarray(
+        segment_match_matrix(
+            obstacles.segments, vs, params.eps_s, params.eps_d, params.eps_theta
+        ).any(axis=1)
+    )
+    pts = obstacles.points
+    pt_known = match_points(pts, vp, params.eps_p) | points_near_segments(pts, vs, params.eps_p)
+    return obstacles.with_known(seg_known, pt_known)
+
+
+__all__ = [
+    "classify",
+    "match_points",
+    "match_segments",
+    "points_near_segments",
+    "segment_match_matrix",
+]

@@ -1,0 +1,345 @@
+"""Obstacles as Avoid sees them, and the exact distance from the robot body to each.
+
+[K] §1.7.2 splits the measures into segments ``S`` and left-over points ``M_p``, both in the
+robot frame ``R_r`` (x forward, origin at the mid-axle). The distance ``d`` of eq. 1.16 is the
+smallest distance from the robot **body** to the obstacle (digest §3.3 notes); Hilare2's body is
+an axis-aligned rectangle ``[−back, front] × [−half_width, half_width]`` in ``R_r``.
+
+The distances are vectorised over obstacles: this is the hot loop of every Avoid cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hilare.models.geometry import FloatArray, Pose2D
+from hilare.models.robot import RobotProfile
+
+BoolArray = NDArray[np.bool_]
+
+DEGENERATE_LENGTH = 1e-9
+"""[m] segments shorter than this have no direction (eq. 1.15): they are kept as points."""
+
+
+@dataclass(frozen=True)
+class BodyBox:
+    """The robot body as a rectangle in its own frame [m]: x ∈ [−back, front], |y| ≤ half_width."""
+
+    front: float
+    back: float
+    half_width: float
+
+    def __post_init__(self) -> None:
+        for name in ("front", "back", "half_width"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"BodyBox.{name} must be finite and >= 0, got {value!r}")
+        if self.front + self.back <= 0.0 or self.half_width <= 0.0:
+            raise ValueError(f"BodyBox must have a positive area, got {self}")
+
+    @classmethod
+    def from_profile(cls, profile: RobotProfile) -> BodyBox:
+        """The bounding rectangle of the profile's footprint (exact for Hilare2's 0.90 × 0.75 m)."""
+        fp = np.asarray(profile.footprint, dtype=np.float64)
+        return cls(
+            front=float(fp[:, 0].max()),
+            back=float(-fp[:, 0].min()),
+            half_width=float(np.abs(fp[:, 1]).max()),
+        )
+
+    def corners(self) -> FloatArray:
+        """(4, 2) corners, counter-clockwise from front-left."""
+        f, b, w = self.front, self.back, self.half_width
+        return np.array([[f, w], [-b, w], [-b, -w], [f, -w]], dtype=np.float64)
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleSet:
+    """Segments and points in the robot frame, with their known/unknown class.
+
+    Attributes:
+        segments: (n, 4) ``[x1, y1, x2, y2]`` [m].
+        points: (m, 2) ``[x, y]`` [m].
+        segment_known: (n,) the segment matched the known map (§2.3.2).
+        point_known: (m,) the point matched the known map.
+        rejected: rows dropped by :meth:`from_arrays` because a coordinate was not finite.
+    """
+
+    segments: FloatArray
+    points: FloatArray
+    segment_known: BoolArray
+    point_known: BoolArray
+    rejected: int = 0
+
+    def __post_init__(self) -> None:
+        n = self.segments.shape[0] if self.segments.ndim == 2 else -1
+        m = self.points.shape[0] if self.points.ndim == 2 else -1
+        if self.segments.shape != (n, 4):
+            raise ValueError(f"segments must have shape (n, 4), got {self.segments.shape}")
+        if self.points.shape != (m, 2):
+            raise ValueError(f"points must have shape (m, 2), got {self.points.shape}")
+        if self.segment_known.shape != (n,) or self.point_known.shape != (m,):
+            raise ValueError(
+                f"known flags must have shapes ({n},) and ({m},), got "
+                f"{self.segment_known.shape} and {self.point_known.shape}"
+            )
+
+    @classmethod
+    def from_arrays(
+        cls,
+        segments: Optional[ArrayLike] = None,
+        points: Optional[ArrayLike] = None,
+        segment_known: Optional[ArrayLike] = None,
+        point_known: Optional[ArrayLike] = None,
+    ) -> ObstacleSet:
+        """A set from array-likes, dropping (and counting) rows with a non-finite coordinate.
+
+        Segments shorter than :data:`DEGENERATE_LENGTH` become points (they have no direction
+        for eq. 1.15). Flags default to unknown (the larger clearance ``d0i`` applies).
+
+        Raises:
+            ValueError: a shape is not (n, 4) / (m, 2), or a flag array does not match.
+        """
+        seg = as_rows(segments, 4, "segments")
+        pts = as_rows(points, 2, "points")
+        seg_known = _flags(segment_known, seg.shape[0], "segment_known")
+        pt_known = _flags(point_known, pts.shape[0], "point_known")
+        seg_ok = np.isfinite(seg).all(axis=1)
+        pt_ok = np.isfinite(pts).all(axis=1)
+        rejected = int((~seg_ok).sum() + (~pt_ok).sum())
+        seg, seg_known = seg[seg_ok], seg_known[seg_ok]
+        pts, pt_known = pts[pt_ok], pt_known[pt_ok]
+        short = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]) < DEGENERATE_LENGTH
+        if short.any():
+            pts = np.concatenate([pts, 0.5 * (seg[short, :2] + seg[short, 2:])])
+            pt_known = np.concatenate([pt_known, seg_known[short]])
+            seg, seg_known = seg[~short], seg_known[~short]
+        return cls(seg, pts, seg_known, pt_known, rejected)
+
+    @classmethod
+    def empty(cls) -> ObstacleSet:
+        """No obstacle."""
+        return cls(
+            np.empty((0, 4)), np.empty((0, 2)), np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
+        )
+
+    @classmethod
+    def concatenate(cls, sets: Sequence[ObstacleSet]) -> ObstacleSet:
+        """All obstacles of ``sets`` in order; the rejected counts add up."""
+        if not sets:
+            return cls.empty()
+        return cls(
+            np.concatenate([s.segments for s in sets]),
+            np.concatenate([s.points for s in sets]),
+            np.concatenate([s.segment_known for s in sets]),
+            np.concatenate([s.point_known for s in sets]),
+            sum(s.rejected for s in sets),
+        )
+
+    @classmethod
+    def from_world_frame(
+        cls,
+        pose: Pose2D,
+        segments: Optional[ArrayLike] = None,
+        points: Optional[ArrayLike] = None,
+        segment_known: Optional[ArrayLike] = None,
+        point_known: Optional[ArrayLike] = None,
+    ) -> ObstacleSet:
+        """Like :meth:`from_arrays`, coordinates given in the world, ``pose`` the robot's."""
+        seg = as_rows(segments, 4, "segments")
+        pts = as_rows(points, 2, "points")
+        if seg.shape[0]:
+            seg = np.hstack(
+                [
+                    pose.inverse_transform_points(seg[:, :2]),
+                    pose.inverse_transform_points(seg[:, 2:]),
+                ]
+            )
+        if pts.shape[0]:
+            pts = pose.inverse_transform_points(pts)
+        return cls.from_arrays(seg, pts, segment_known, point_known)
+
+    def __len__(self) -> int:
+        return int(self.segments.shape[0] + self.points.shape[0])
+
+    def with_known(self, segment_known: ArrayLike, point_known: ArrayLike) -> ObstacleSet:
+        """The same obstacles with new known flags."""
+        return ObstacleSet(
+            self.segments,
+            self.points,
+            _flags(segment_known, self.segments.shape[0], "segment_known"),
+            _flags(point_known, self.points.shape[0], "point_known"),
+            self.rejected,
+        )
+
+
+def as_rows(values: Optional[ArrayLike], width: int, what: str) -> FloatArray:
+    if values is None:
+        return np.empty((0, width), dtype=np.float64)
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.size == 0:
+        return np.empty((0, width), dtype=np.float64)
+    if arr.shape == (width,):
+        arr = arr.reshape(1, width)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{what} must have shape (N, {width}), got {arr.shape}")
+    return arr
+
+
+def _flags(values: Optional[ArrayLike], n: int, what: str) -> BoolArray:
+    if values is None:
+        return np.zeros(n, dtype=bool)
+    arr = np.asarray(values, dtype=bool)
+    if arr.ndim == 0:
+        return np.full(n, bool(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{what} must have shape ({n},), got {arr.shape}")
+    return arr.copy()
+
+
+# --------------------------------------------------------------------------------------------
+# Body distances
+# --------------------------------------------------------------------------------------------
+
+
+def point_body_distances(
+    front: float, back: float, half_width: float, points: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Distance from the body rectangle to each point, and the unit normal obstacle → robot.
+
+    The closest body point is the point clamped into the rectangle. A point inside the body
+    (d = 0) gets the normal that pushes the robot out through its nearest face.
+
+    Args:
+        front, back, half_width: the rectangle ``[−back, front] × [−half_width, half_width]``.
+        points: (m, 2) in the robot frame.
+
+    Returns:
+        ``d`` (m,) [m] and ``normal`` (m, 2).
+    """
+    px, py = points[:, 0], points[:, 1]
+    dx = np.clip(px, -back, front) - px
+    dy = np.clip(py, -half_width, half_width) - py
+    d = np.hypot(dx, dy)
+    normal = np.empty_like(points)
+    inside = d <= 0.0
+    safe = np.where(inside, 1.0, d)
+    normal[:, 0] = dx / safe
+    normal[:, 1] = dy / safe
+    if inside.any():
+        normal[inside] = _escape_normals(front, back, half_width, points[inside])
+    return d, normal
+
+
+def _escape_normals(front: float, back: float, half_width: float, pts: FloatArray) -> FloatArray:
+    # Inside the body: the robot leaves through the face nearest to the point.
+    depth = np.stack(
+        [front - pts[:, 0], pts[:, 0] + back, half_width - pts[:, 1], pts[:, 1] + half_width],
+        axis=1,
+    )
+    escape = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+    return escape[np.argmin(depth, axis=1)]
+
+
+def segment_body_distances(
+    front: float, back: float, half_width: float, segments: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Exact distance from the body rectangle to each segment, and the unit normal obstacle → robot.
+
+    Two disjoint convex sets are closest at a vertex of one of them, so the distance is the
+    smallest of: each segment end to the rectangle, each rectangle corner to the segment. The
+    rectangle and the segment intersect when no axis separates them (x, y and the segment's
+    normal); then d = 0 and the normal is the segment's normal on the side of the axle.
+
+    Args:
+        front, back, half_width: the rectangle ``[−back, front] × [−half_width, half_width]``.
+        segments: (n, 4) ``[x1, y1, x2, y2]`` in the robot frame, non-degenerate.
+
+    Returns:
+        ``d`` (n,) [m] and ``normal`` (n, 2).
+    """
+    n = segments.shape[0]
+    if n == 0:
+        return np.empty(0), np.empty((0, 2))
+    ax, ay, bx, by = segments[:, 0], segments[:, 1], segments[:, 2], segments[:, 3]
+    ex, ey = bx - ax, by - ay
+    # candidates (n, 6): two segment ends against the box, four corners against the segment
+    vx = np.empty((n, 6))
+    vy = np.empty((n, 6))
+    vx[:, 0] = np.clip(ax, -back, front) - ax
+    vy[:, 0] = np.clip(ay, -half_width, half_width) - ay
+    vx[:, 1] = np.clip(bx, -back, front) - bx
+    vy[:, 1] = np.clip(by, -half_width, half_width) - by
+    cx = np.array([front, -back, -back, front])
+    cy = np.array([half_width, half_width, -half_width, -half_width])
+    rel_x = cx[None, :] - ax[:, None]           # (n, 4) corner − a
+    rel_y = cy[None, :] - ay[:, None]
+    length2 = ex * ex + ey * ey
+    t = (rel_x * ex[:, None] + rel_y * ey[:, None]) / length2[:, None]
+    np.clip(t, 0.0, 1.0, out=t)
+    vx[:, 2:] = rel_x - t * ex[:, None]
+    vy[:, 2:] = rel_y - t * ey[:, None]
+    dist2 = vx * vx + vy * vy
+    best = np.argmin(dist2, axis=1)
+    rows = np.arange(n)
+    d = np.sqrt(dist2[rows, best])
+    nx, ny = vx[rows, best], vy[rows, best]
+    # separating axis test: x extent, y extent, corners on both sides of the segment's line
+    cross = ex[:, None] * rel_y - ey[:, None] * rel_x
+    touching = (
+        (np.minimum(ax, bx) <= front)
+        & (np.maximum(ax, bx) >= -back)
+        & (np.minimum(ay, by) <= half_width)
+        & (np.maximum(ay, by) >= -half_width)
+        & (cross.min(axis=1) <= 0.0)
+        & (cross.max(axis=1) >= 0.0)
+    )
+    d = np.where(touching, 0.0, d)
+    normal = np.empty((n, 2))
+    safe = np.where(d > 0.0, d, 1.0)
+    normal[:, 0] = nx / safe
+    normal[:, 1] = ny / safe
+    if touching.any():
+        # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
+        length = np.sqrt(length2[touching])
+        sx, sy = -ey[touching] / length, ex[touching] / length
+        side = np.where(-(ax[touching] * sx + ay[touching] * sy) >= 0.0, 1.0, -1.0)
+        normal[touching, 0] = side * sx
+        normal[touching, 1] = side * sy
+    return d, normal
+
+
+def body_distances(
+    half_length_front: float,
+    half_length_back: float,
+    half_width: float,
+    obstacles: ArrayLike,
+) -> tuple[FloatArray, FloatArray]:
+    """Body distance and normal (obstacle → robot) for (n, 4) segments or (m, 2) points.
+
+    Raises:
+        ValueError: the array is neither (n, 4) nor (m, 2).
+    """
+    arr = np.asarray(obstacles, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] not in (2, 4):
+        raise ValueError(f"obstacles must be (n, 4) segments or (m, 2) points, got {arr.shape}")
+    if arr.shape[1] == 4:
+        return segment_body_distances(half_length_front, half_length_back, half_width, arr)
+    return point_body_distances(half_length_front, half_length_back, half_width, arr)
+
+
+__all__ = [
+    "DEGENERATE_LENGTH",
+    "BodyBox",
+    "ObstacleSet",
+    "as_rows",
+    "body_distances",
+    "point_body_distances",
+    "segment_body_distances",
+]

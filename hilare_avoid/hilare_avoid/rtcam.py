@@ -1,0 +1,395 @@
+"""RtCam: collision-free motion toward a goal with the rotational potential ([K] §1.7).
+
+One cycle (digest §3.3): the hyperbolic attraction (eq. 1.21) at the control point
+``q = X + l_c R``, plus the repulsion of every segment (eq. 1.16-1.19, one φ per segment) and
+point (§1.7.3-1.7.4) closer than its clearing distance, plus the optional damping ``−k_v q̇``;
+the resultant becomes ``(v, ω)`` by the §1.7.5 law with the κ_τ torque term, capped by the
+braking distance and saturated; the potential-well monitor (eq. 1.23) ends the run with
+``LOCAL_MINIMUM``. :class:`ForceField` holds the parts RtPtCam reuses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+
+from hilare.models.geometry import FloatArray, Pose2D
+from hilare.models.kinematics import KinematicLimits
+from hilare.models.robot import RobotProfile
+from hilare_avoid import command, potentials
+from hilare_avoid.obstacles import (
+    BodyBox,
+    ObstacleSet,
+    point_body_distances,
+    segment_body_distances,
+)
+from hilare_avoid.params import AvoidParams
+from hilare_avoid.well import PotentialWellDetector
+
+if TYPE_CHECKING:
+    from hilare_avoid.rtptcam import SetPoint
+
+RUNNING = "RUNNING"
+GOAL = "GOAL"
+LOCAL_MINIMUM = "LOCAL_MINIMUM"
+MAX_DRIFT = "MAX_DRIFT"
+WAITING = "WAITING"
+"""RtPtCam only: less than ``l_m`` buffered, the robot holds still (§2.2.3)."""
+TERMINAL = (GOAL, LOCAL_MINIMUM, MAX_DRIFT)
+
+
+@dataclass
+class AvoidOutput:
+    """What one Avoid cycle produces.
+
+    Attributes:
+        v, w: saturated command [m/s, rad/s].
+        force: resultant (attraction + repulsion + damping) in the world frame.
+        torque: summed rotational torque ``Σ F_φ`` (eq. 1.18).
+        repulsion: summed repulsion in the world frame (eq. 1.19).
+        repulsion_norm: ``‖F_r‖``, compared with ``f_eps`` by RtPtCam (§2.2.3).
+        min_distance: smallest body distance to any obstacle [m] (inf without obstacles).
+        active_obstacles: obstacles closer than their clearing distance.
+        status: ``RUNNING``, ``GOAL``, ``LOCAL_MINIMUM``, ``MAX_DRIFT`` (or ``WAITING``).
+        attraction_point: where the control point is attracted, world frame.
+        state: RtPtCam state ``NOMINAL``/``AVOIDANCE``/``SMOOTHING`` ("" for RtCam).
+        reference: the set-point passed through in NOMINAL, else None.
+        d0_known, d0_unknown: clearing distances used this cycle [m].
+        v_cap: braking-distance speed cap [m/s] (inf when off or nothing ahead).
+        rejected: obstacle rows dropped for non-finite coordinates (from the ObstacleSet).
+    """
+
+    v: float
+    w: float
+    force: tuple[float, float]
+    torque: float
+    repulsion: tuple[float, float]
+    repulsion_norm: float
+    min_distance: float
+    active_obstacles: int
+    status: str
+    attraction_point: tuple[float, float]
+    state: str = ""
+    reference: Optional[SetPoint] = None
+    d0_known: float = math.nan
+    d0_unknown: float = math.nan
+    v_cap: float = math.inf
+    rejected: int = 0
+
+
+@dataclass
+class Repulsion:
+    """Summed repulsion of one obstacle set, in the robot frame."""
+
+    force: FloatArray      # (2,) robot frame
+    torque: float
+    min_distance: float
+    active: int
+    free_forward: float    # body translation to contact along +x [m]
+    free_backward: float   # along −x [m]
+
+
+class ForceField:
+    """The parts of RtCam that RtPtCam reuses: repulsion, attraction, force → command.
+
+    Args:
+        params: tunables.
+        profile: robot footprint (its bounding rectangle) and limits.
+        adaptive_clearance: per-class clearing distances (d0c known, d0i unknown) instead of
+            the single ``d0``.
+    """
+
+    def __init__(
+        self, params: AvoidParams, profile: RobotProfile, adaptive_clearance: bool
+    ) -> None:
+        self.params = params
+        self.body = BodyBox.from_profile(profile)
+        self.limits: KinematicLimits = profile.limits
+        self.adaptive_clearance = adaptive_clearance
+        self.classical = params.mode == "classical"
+        self.d0_unknown = params.d0i(self.limits) if adaptive_clearance else params.d0
+        if params.d_nc >= self.d0_unknown:
+            raise ValueError(
+                f"d_nc ({params.d_nc}) must be < the unknown-obstacle clearance {self.d0_unknown}"
+            )
+        self._k1_unknown = params.k1_for(self.d0_unknown)
+
+    def clearances(self, s: float) -> tuple[float, float]:
+        """(d0 known, d0 unknown) at curvilinear abscissa / travelled distance ``s``."""
+        if not self.adaptive_clearance:
+            return self.params.d0, self.params.d0
+        return self.params.d0c(s), self.d0_unknown
+
+    def repulsion(self, obstacles: ObstacleSet, s: float) -> Repulsion:
+        """Σ eq. 1.18 over segments and Σ §1.7.3 point forces over points (eq. 1.19)."""
+        p = self.params
+        body = self.body
+        force = np.zeros(2)
+        torque = 0.0
+        min_distance = math.inf
+        active = 0
+        d0_known, d0_unknown = self.clearances(s)
+        k1_known = p.k1_for(d0_known)
+        segs, pts = obstacles.segments, obstacles.points
+        if segs.shape[0]:
+            d, normal = segment_body_distances(body.front, body.back, body.half_width, segs)
+            min_distance = float(d.min())
+            d0 = np.where(obstacles.segment_known, d0_known, d0_unknown)
+            near = d < d0
+            if near.any():
+                k1 = np.where(obstacles.segment_known[near], k1_known, self._k1_unknown)
+                phi = potentials.segment_angles(segs[near])
+                f_y, tau = potentials.rotational_segment_forces(
+                    d[near], phi, d0[near], k1, p.k2, self.classical, p.d_floor
+                )
+                force += f_y @ normal[near]
+                torque += float(tau.sum())
+                active += int(near.sum())
+        if pts.shape[0]:
+            d, normal = point_body_distances(body.front, body.back, body.half_width, pts)
+            min_distance = min(min_distance, float(d.min()))
+            d0 = np.where(obstacles.point_known, d0_known, d0_unknown)
+            near = d < d0
+            if near.any():
+                k1 = np.where(obstacles.point_known[near], k1_known, self._k1_unknown)
+                f_n = potentials.point_forces(
+                    d[near], d0[near], k1, p.k2, p.point_potential, p.d_floor
+                )
+                force += f_n @ normal[near]
+                active += int(near.sum())
+        free_fwd = free_bwd = math.inf
+        if p.braking_cap and len(obstacles):
+            band = body.half_width + p.braking_band_margin
+            free_fwd = command.free_travel(body.front, body.back, band, segs, pts, True)
+            free_bwd = command.free_travel(body.front, body.back, band, segs, pts, False)
+        return Repulsion(force, torque, min_distance, active, free_fwd, free_bwd)
+
+    def control_point(self, pose: Pose2D) -> FloatArray:
+        """``q = X + l_c R`` (§1.7.5)."""
+        lc = self.params.control_point
+        return np.array([pose.x + lc * math.cos(pose.theta), pose.y + lc * math.sin(pose.theta)])
+
+    def command(
+        self,
+        pose: Pose2D,
+        v: float,
+        w: float,
+        target: FloatArray,
+        rep: Repulsion,
+        dt: float,
+        kappa_tau: float,
+    ) -> tuple[float, float, FloatArray, float]:
+        """(v, ω, world resultant, speed cap) for the control point attracted to ``target``."""
+        p = self.params
+        c, s = math.cos(pose.theta), math.sin(pose.theta)
+        q = self.control_point(pose)
+        attraction = potentials.hyperbolic_attraction(q, target, p.K_g, p.R_h)
+        # robot-frame resultant: attraction rotated in, repulsion as is, damping (Annex C.2)
+        f_robot = np.array(
+            [c * attraction[0] + s * attraction[1], -s * attraction[0] + c * attraction[1]]
+        )
+        f_robot += rep.force
+        if p.k_v > 0.0:
+            f_robot += command.damping_force(v, w, p.control_point, p.k_v)
+        v_cmd, w_cmd = command.force_to_command(
+            (float(f_robot[0]), float(f_robot[1])), rep.torque, p.kappa_v, p.kappa_w, kappa_tau
+        )
+        v_cap = math.inf
+        if p.braking_cap:
+            free = rep.free_forward if v_cmd >= 0.0 else rep.free_backward
+            v_cap = command.braking_speed_cap(free, self.limits.a_max, p.d_stop)
+        v_out, w_out = command.saturated_command(v_cmd, w_cmd, v, w, dt, self.limits, v_cap)
+        world = np.array([c * f_robot[0] - s * f_robot[1], s * f_robot[0] + c * f_robot[1]])
+        return v_out, w_out, world, v_cap
+
+    def brake(self, v: float, w: float, dt: float) -> tuple[float, float]:
+        """The saturated command toward rest (used once a run has ended)."""
+        return command.saturated_command(0.0, 0.0, v, w, dt, self.limits)
+
+    def to_world(self, pose: Pose2D, vector: FloatArray) -> tuple[float, float]:
+        """A robot-frame vector in the world frame."""
+        c, s = math.cos(pose.theta), math.sin(pose.theta)
+        return (c * vector[0] - s * vector[1], s * vector[0] + c * vector[1])
+
+    def well_detector(self) -> PotentialWellDetector:
+        """A detector configured from the params (eq. 1.22/1.23)."""
+        p = self.params
+        return PotentialWellDetector(
+            p.well_window, p.well_s_min, p.well_test, p.well_cycles, p.well_eps_r, p.well_eps_w,
+            self.limits,
+        )
+
+
+def check_step_inputs(pose: Pose2D, v: float, w: float, dt: float, now: float) -> None:
+    """Refuse non-finite state or a non-positive period (a caller bug, not sensor noise)."""
+    if not pose.is_finite:
+        raise ValueError(f"pose must be finite, got {pose}")
+    if not (math.isfinite(v) and math.isfinite(w)):
+        raise ValueError(f"speeds must be finite, got v={v!r}, w={w!r}")
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+    if not math.isfinite(now):
+        raise ValueError(f"now must be finite, got {now!r}")
+
+
+class RtCam:
+    """Goal reaching with the rotational potential ([K] §1.7, ``avoidGoto``).
+
+    Args:
+        params: tunables (``mode`` picks rotational or classical).
+        profile: robot footprint and limits.
+
+    The clearing distance is the single ``d0`` unless ``params.adaptive_clearance`` is True,
+    in which case known obstacles use ``d0c(s)`` (``s`` the travelled distance) and unknown
+    ones ``d0i`` (§2.3.3).
+    """
+
+    def __init__(self, params: AvoidParams, profile: RobotProfile) -> None:
+        self.params = params
+        self.profile = profile
+        self.field = ForceField(params, profile, bool(params.adaptive_clearance))
+        self.detector = self.field.well_detector()
+        self._status = RUNNING
+        self._travelled = 0.0
+
+    def reset(self) -> None:
+        """Start a new run (forget the status, the travelled distance and the well history)."""
+        self.detector.reset()
+        self._status = RUNNING
+        self._travelled = 0.0
+
+    @property
+    def status(self) -> str:
+        """Status of the run (terminal statuses stay until :meth:`reset`)."""
+        return self._status
+
+    def step(
+        self,
+        pose: Pose2D,
+        v: float,
+        w: float,
+        obstacles: ObstacleSet,
+        goal_xy: tuple[float, float],
+        dt: float,
+        now: float,
+    ) -> AvoidOutput:
+        """One RtCam cycle (digest §3.3).
+
+        Args:
+            pose: robot pose in the world.
+            v, w: current speeds [m/s, rad/s].
+            obstacles: perceived obstacles in the robot frame.
+            goal_xy: goal of the control point in the world [m].
+            dt: control period [s].
+            now: time at this cycle [s].
+
+        Raises:
+            ValueError: non-finite pose, speeds, goal or time, or dt <= 0.
+        """
+        check_step_inputs(pose, v, w, dt, now)
+        goal = np.asarray(goal_xy, dtype=np.float64).reshape(-1)
+        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
+            raise ValueError(f"goal_xy must be two finite numbers, got {goal_xy!r}")
+        p = self.params
+        self._travelled += abs(v) * dt
+        rep = self.field.repulsion(obstacles, self._travelled)
+        q = self.field.control_point(pose)
+        at_goal = float(np.hypot(*(q - goal))) <= p.goal_tolerance
+        well = self.detector.update(now, v, dt, pose, suppress=at_goal)
+        if self._status == RUNNING:
+            if at_goal:
+                self._status = GOAL
+            elif well:
+                self._status = LOCAL_MINIMUM
+        v_cap = math.inf
+        if self._status == RUNNING:
+            v_out, w_out, world, v_cap = self.field.command(
+                pose, v, w, goal, rep, dt, p.kappa_tau
+            )
+        else:
+            v_out, w_out = self.field.brake(v, w, dt)
+            world = np.asarray(self.field.to_world(pose, rep.force))
+        return self._output(pose, rep, world, v_out, w_out, (float(goal[0]), float(goal[1])),
+                            v_cap, obstacles.rejected)
+
+    def repel(
+        self,
+        pose: Pose2D,
+        v: float,
+        w: float,
+        obstacles: ObstacleSet,
+        dt: float,
+        now: float,
+    ) -> AvoidOutput:
+        """One cycle of repulsion alone (``avoidGetout``, Annex A.2.4): leave the obstacles.
+
+        The same force law without attraction; the status stays RUNNING (the caller ends the
+        action once no obstacle is active) unless the well detector fires.
+
+        Raises:
+            ValueError: non-finite pose, speeds or time, or dt <= 0.
+        """
+        check_step_inputs(pose, v, w, dt, now)
+        self._travelled += abs(v) * dt
+        rep = self.field.repulsion(obstacles, self._travelled)
+        if self.detector.update(now, v, dt, pose) and self._status == RUNNING:
+            self._status = LOCAL_MINIMUM
+        here = (pose.x, pose.y)
+        v_cap = math.inf
+        if self._status == RUNNING:
+            q = self.field.control_point(pose)
+            v_out, w_out, world, v_cap = self.field.command(
+                pose, v, w, q, rep, dt, self.params.kappa_tau
+            )
+        else:
+            v_out, w_out = self.field.brake(v, w, dt)
+            world = np.asarray(self.field.to_world(pose, rep.force))
+        return self._output(pose, rep, world, v_out, w_out, here, v_cap, obstacles.rejected)
+
+    def _output(
+        self,
+        pose: Pose2D,
+        rep: Repulsion,
+        world: FloatArray,
+        v_out: float,
+        w_out: float,
+        attraction_point: tuple[float, float],
+        v_cap: float,
+        rejected: int,
+    ) -> AvoidOutput:
+        d0_known, d0_unknown = self.field.clearances(self._travelled)
+        repulsion = self.field.to_world(pose, rep.force)
+        return AvoidOutput(
+            v=v_out,
+            w=w_out,
+            force=(float(world[0]), float(world[1])),
+            torque=rep.torque,
+            repulsion=(float(repulsion[0]), float(repulsion[1])),
+            repulsion_norm=float(np.hypot(*rep.force)),
+            min_distance=rep.min_distance,
+            active_obstacles=rep.active,
+            status=self._status,
+            attraction_point=attraction_point,
+            d0_known=d0_known,
+            d0_unknown=d0_unknown,
+            v_cap=v_cap,
+            rejected=rejected,
+        )
+
+
+__all__ = [
+    "GOAL",
+    "LOCAL_MINIMUM",
+    "MAX_DRIFT",
+    "RUNNING",
+    "TERMINAL",
+    "WAITING",
+    "AvoidOutput",
+    "ForceField",
+    "Repulsion",
+    "RtCam",
+    "check_step_inputs",
+]
