@@ -365,10 +365,13 @@ def _keyboard(playback: Playback, stdin: Optional[IO[str]]) -> Optional[Keyboard
         return None  # stdin is no terminal we can drive
 
 
-def run_replay(options: ReplayOptions, stderr: IO[str] = sys.stderr,
-               stdin: Optional[IO[str]] = sys.stdin) -> int:
+def run_replay(options: ReplayOptions, stderr: Optional[IO[str]] = None,
+               stdin: Optional[IO[str]] = None) -> int:
     """The ``hilare replay`` command: 0 when everything was replayed, 2 when the recording or
-    an option is unusable, 1 when the replay stopped on an error."""
+    an option is unusable, 1 when the replay stopped on an error. ``stderr`` and ``stdin``
+    default to the process's (looked up at call time)."""
+    stderr = stderr if stderr is not None else sys.stderr
+    stdin = stdin if stdin is not None else sys.stdin
     try:
         source = open_recording(options.path)
         plan = plan_replay(source, options)
