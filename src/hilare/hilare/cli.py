@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from typing import Optional
@@ -99,6 +100,28 @@ def _info(args: argparse.Namespace) -> int:
     except BagInfoError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from hilare.viz.run_record import PlotError
+
+    try:
+        from hilare.viz.plot import plot_recording
+    except ImportError as exc:
+        print(f"error: hilare plot needs matplotlib ({exc}); install requirements/python.txt",
+              file=sys.stderr)
+        return 2
+    output = args.output or f"{os.path.normpath(args.directory)}.png"
+    try:
+        result = plot_recording(args.directory, output, world=args.world, profile=args.profile,
+                                every=args.every)
+    except (PlotError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for note in result.notes:
+        print(f"note: {note}", file=sys.stderr)
+    print(f"{result.output}: {result.snapshots} snapshots; drawn: {', '.join(result.layers)}")
     return 0
 
 
@@ -235,6 +258,23 @@ def build_parser() -> argparse.ArgumentParser:
         "malformed) and print what the recording holds. Exit code 2 when DIR is not one.")
     info.add_argument("directory", metavar="DIR", help="recording directory or .mcap file")
     info.set_defaults(run=_info)
+    plot = commands.add_parser(
+        "plot", help="draw a recorded run into a PNG: map, trajectories, sensors, timeline",
+        description="Draw the run recorded in DIR (hilare record, or scenario run --record): "
+        "known and unknown obstacles, true and odometric trajectories, references, the "
+        "footprint, laser hits, sonar echoes and segments at snapshot instants, and a timeline "
+        "of requests and reports. The map comes from the recording's /viz/world unless "
+        "--world is given. Exit code 2 when DIR cannot be plotted.")
+    plot.add_argument("directory", metavar="DIR", help="recording directory or .mcap file")
+    plot.add_argument("-o", "--output", metavar="PNG",
+                      help="image file to write (default: DIR.png next to DIR)")
+    plot.add_argument("--world", metavar="NAME_OR_YAML",
+                      help="world to draw instead of the recorded one (shipped name or file)")
+    plot.add_argument("--profile", metavar="NAME_OR_YAML",
+                      help="robot profile (default: the recorded one, else hilare2)")
+    plot.add_argument("--every", type=float, metavar="SECONDS",
+                      help="snapshot period [s] (default: about 6 snapshots over the run)")
+    plot.set_defaults(run=_plot)
     return parser
 
 
