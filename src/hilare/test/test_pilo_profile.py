@@ -221,3 +221,38 @@ def test_bad_arguments_are_refused() -> None:
         parameterise(P1, LIMITS)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="grid_step must be finite"):
         parameterise(traj, LIMITS, grid_step=0.0)
+
+
+def random_trajectory(rng: np.random.Generator) -> Trajectory:
+    """Chains of every primitive, with direction changes and curvature jumps (seeded)."""
+    pieces: list[Line | Arc | Clothoid | Turn] = []
+    reverse = False
+    while len(pieces) < 6:
+        if rng.random() < 0.15:
+            reverse = not reverse
+        kind = int(rng.integers(0, 4))
+        if kind == 0:
+            pieces.append(Line(float(rng.uniform(0.05, 3.0)), reverse=reverse))
+        elif kind == 1:
+            pieces.append(Arc(float(rng.uniform(0.1, 3.0)), float(rng.uniform(-2.0, 2.0)),
+                              reverse=reverse))
+        elif kind == 2:
+            k0, k1 = rng.uniform(-5.0, 5.0, 2)
+            pieces.append(Clothoid(float(rng.uniform(0.02, 2.0)), float(k0), float(k1),
+                                   reverse=reverse))
+        else:
+            pieces.append(Turn(float(rng.uniform(-3.0, 3.0))))
+    return Trajectory(Pose2D(), pieces)
+
+
+def test_limits_hold_on_random_chains_of_primitives() -> None:
+    rng = np.random.default_rng(20240611)
+    for _ in range(40):
+        traj = random_trajectory(rng)
+        timed = parameterise(traj, LIMITS, dt=DT)
+        samples = timed.sample(0.01)
+        check_limits(samples, LIMITS)
+        assert samples.v[-1] == 0.0 and samples.last[-1]
+        assert (samples.x[-1], samples.y[-1]) == (traj.end_pose.x, traj.end_pose.y)
+        for jump in traj.curvature_jumps():
+            assert speed_at_distance(timed, jump.s) * jump.size <= LIMITS.alpha_max * DT * 1.001
