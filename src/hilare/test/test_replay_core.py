@@ -3,8 +3,10 @@ rebuilding, opening recordings (good, malformed, truncated). No ``rclpy.init`` h
 
 from __future__ import annotations
 
+import os
 import threading
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -451,3 +453,54 @@ def test_cli_errors_are_one_line_and_exit_2(tmp_path: Path,
     mcap_file.write_bytes(mcap_file.read_bytes()[:200])
     assert main(["replay", bag]) == 2
     assert "hilare bag reindex" in capsys.readouterr().err
+
+
+# -- keyboard -------------------------------------------------------------------------------
+
+def _wait_until(predicate: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Poll ``predicate`` until it holds or ``timeout`` passes (a wait, not a fixed sleep)."""
+    deadline = time.monotonic() + timeout
+    pause = threading.Event()
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        pause.wait(0.002)
+    return True
+
+
+def test_keyboard_controls_on_a_terminal() -> None:
+    import termios
+
+    from hilare.recording.replay import RATE_STEP, KeyboardControls
+
+    master, slave = os.openpty()
+    with os.fdopen(slave, "r") as terminal:
+        before = termios.tcgetattr(terminal.fileno())
+        sink = Sink()
+        messages = _messages(3, 3_600_000 * MS)  # an hour apart: only keys move the replay
+        playback = Playback(lambda: iter(messages), sink, PlaybackClock(T0_NS, paused=True),
+                            T0_NS)
+        playback.start()
+        assert playback.started.wait(10.0)
+        keys = KeyboardControls(playback, terminal)
+        try:
+            assert termios.tcgetattr(terminal.fileno()) != before  # cbreak while playing
+            os.write(master, b"s")
+            assert sink.wait_count(1) and sink.got == messages[:1]
+            os.write(master, b"\x1b[C")  # → steps too
+            assert sink.wait_count(2) and sink.got == messages[:2]
+            os.write(master, b"\x1b[A")  # ↑
+            assert _wait_until(lambda: playback.clock.rate == pytest.approx(RATE_STEP))
+            os.write(master, b"\x1b[B")  # ↓
+            assert _wait_until(lambda: playback.clock.rate == pytest.approx(1.0))
+            os.write(master, b" ")
+            assert _wait_until(lambda: not playback.clock.paused)
+            os.write(master, b"q")
+            assert playback.finished.wait(10.0)
+            assert sink.got == messages[:2]  # quit before the hour-late third message
+        finally:
+            keys.close()
+        try:
+            assert termios.tcgetattr(terminal.fileno()) == before  # terminal restored
+        finally:
+            os.close(master)
