@@ -3,6 +3,7 @@ rebuilding, opening recordings (good, malformed, truncated). No ``rclpy.init`` h
 
 from __future__ import annotations
 
+import io
 import os
 import threading
 import time
@@ -504,3 +505,102 @@ def test_keyboard_controls_on_a_terminal() -> None:
             assert termios.tcgetattr(terminal.fileno()) == before  # terminal restored
         finally:
             os.close(master)
+
+
+# -- more recordings: several files, damage, unimportable types ------------------------------
+
+def test_several_mcap_files_play_merged_in_log_time_order(tmp_path: Path) -> None:
+    topic = [SyntheticTopic("/chatter", STRING, [offer()])]
+    write_bag(tmp_path / "a", topic, [("/chatter", T0_NS + t * MS, f"a{t}".encode())
+                                      for t in (0, 20, 40)])
+    write_bag(tmp_path / "b", topic, [("/chatter", T0_NS + t * MS, f"b{t}".encode())
+                                      for t in (10, 30, 50)])
+    joined = tmp_path / "joined"
+    joined.mkdir()
+    for name in ("a", "b"):
+        (tmp_path / name / f"{name}_0.mcap").rename(joined / f"{name}_0.mcap")
+    source = open_recording(str(joined))  # no metadata.yaml: both files' summaries
+    assert len(source.files) == 2 and "not found" in source.warning
+    assert source.topics["/chatter"].message_count == 6
+    assert [m.data for m in source.messages(["/chatter"])] == [
+        b"a0", b"b10", b"a20", b"b30", b"a40", b"b50"]
+
+
+def test_a_damaged_chunk_is_a_clear_error_while_reading(tmp_path: Path) -> None:
+    topics = [SyntheticTopic("/chatter", STRING, [offer()])]
+    payload = bytes(range(256)) * 4
+    mcap_file = write_bag(tmp_path / "run", topics, [("/chatter", T0_NS + i * MS, payload)
+                                                      for i in range(40)], chunk_size=2048)
+    data = bytearray(mcap_file.read_bytes())
+    middle = len(data) // 2
+    data[middle:middle + 64] = bytes(64)  # the summary at the end stays intact
+    mcap_file.write_bytes(bytes(data))
+    source = open_recording(str(tmp_path / "run"))
+    with pytest.raises(ReplayError, match=r"is damaged .*hilare bag reindex"):
+        list(source.messages(["/chatter"]))
+
+
+def test_publisher_specs_skip_or_refuse_unimportable_types(tmp_path: Path) -> None:
+    from hilare.recording.replay import publisher_specs
+
+    topics = [SyntheticTopic("/chatter", STRING, [offer()]),
+              SyntheticTopic("/alien", "alien_msgs/msg/Thing", [offer()],
+                             definition="int32 x\n")]
+    write_bag(tmp_path / "run", topics, [("/chatter", T0_NS, b"x"), ("/alien", T0_NS, b"y")])
+    source = open_recording(str(tmp_path / "run"))
+    options = ReplayOptions(path="run")
+    specs = publisher_specs(source, plan_replay(source, options), options)
+    assert [s.topic for s in specs] == ["/chatter"]
+    assert "skipped (type not importable): /alien" in specs[0].warning
+    only_alien = ReplayOptions(path="run", topics=["/alien"])
+    with pytest.raises(ReplayError, match="cannot replay /alien"):
+        publisher_specs(source, plan_replay(source, only_alien), only_alien)
+    no_chatter = ReplayOptions(path="run", exclude="/chatter")
+    with pytest.raises(ReplayError, match="no topic can be replayed"):
+        publisher_specs(source, plan_replay(source, no_chatter), no_chatter)
+
+
+def test_publisher_specs_restore_or_override_the_qos(tmp_path: Path) -> None:
+    from hilare.recording.replay import publisher_specs
+
+    _two_topic_bag(tmp_path / "run")
+    source = open_recording(str(tmp_path / "run"))
+    options = ReplayOptions(path="run", remaps={"/chatter": "/talk"})
+    specs = {s.topic: s for s in publisher_specs(source, plan_replay(source, options),
+                                                 options)}
+    assert specs["/pose"].qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert specs["/chatter"].qos.durability == DurabilityPolicy.VOLATILE
+    assert specs["/chatter"].output == "/talk"
+    overrides = tmp_path / "qos.yaml"
+    overrides.write_text("/talk: {reliability: best_effort, depth: 7}\n")
+    options.qos_overrides_path = str(overrides)
+    specs = {s.topic: s for s in publisher_specs(source, plan_replay(source, options),
+                                                 options)}
+    assert specs["/chatter"].qos.reliability == ReliabilityPolicy.BEST_EFFORT
+    assert specs["/chatter"].qos.depth == 7
+    overrides.write_text("/elsewhere: {reliability: best_effort}\n")
+    with pytest.raises(ReplayError, match="QoS overrides for /elsewhere"):
+        publisher_specs(source, plan_replay(source, options), options)
+
+
+def test_progress_line_in_place_on_a_terminal_and_sparse_on_a_pipe() -> None:
+    from hilare.recording.replay import PIPE_PROGRESS_EVERY, ProgressLine
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    playing = PlaybackStatus(0, 1_000 * MS, False, 1.0, 3, 0, False)
+    terminal = Terminal()
+    line = ProgressLine(terminal, 2_000 * MS, loop=False)
+    line.update(playing)
+    line.update(PlaybackStatus(0, 2_000 * MS, False, 1.0, 5, 1, True), final=True)
+    assert terminal.getvalue() == ("\r[PLAYING] 1.000/2.000 s  rate 1  3 msgs"
+                                   "\r[DONE] 2.000/2.000 s  rate 1  5 msgs   \n")
+    pipe = io.StringIO()
+    line = ProgressLine(pipe, 2_000 * MS, loop=False)
+    for _ in range(2 * PIPE_PROGRESS_EVERY):
+        line.update(playing)
+    # the first update (a state change) and every PIPE_PROGRESS_EVERY-th one
+    assert pipe.getvalue().count("\n") == 3
+    assert "\r" not in pipe.getvalue()

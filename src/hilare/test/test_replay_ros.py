@@ -354,3 +354,21 @@ def test_command_replays_with_controls_and_falls_back_on_bad_metadata(
     assert [m.data for m in inbox.messages] == [f"c{i}" for i in range(5)]
     assert "warning:" in err and "MCAP summary" in err
     assert "[DONE]" in err and "6 msgs" in err and "Traceback" not in err
+
+
+def test_command_stops_with_exit_1_on_a_damaged_chunk(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    from hilare.cli import main
+
+    topics = [SyntheticTopic(CHATTER, "std_msgs/msg/String", [offer()])]
+    messages = [(CHATTER, T0_NS + i * MS, serialize_message(String(data="x" * 500)))
+                for i in range(40)]
+    mcap_file = write_bag(tmp_path / "run", topics, messages, chunk_size=2048)
+    data = bytearray(mcap_file.read_bytes())
+    middle = len(data) // 2
+    data[middle:middle + 64] = bytes(64)
+    mcap_file.write_bytes(bytes(data))
+    assert main(["replay", str(tmp_path / "run"), "--quiet", "--rate", "20"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "is damaged" in err and "Traceback" not in err

@@ -98,7 +98,7 @@ def _file_messages(path: str, topics: set[str], first_ns: Optional[int],
                    last_ns: Optional[int]) -> Iterator[BagMessage]:
     try:
         with open(path, "rb") as stream:
-            reader = make_reader(stream)
+            reader = make_reader(stream, validate_crcs=True)  # damage is an error, not data
             for _schema, channel, message in reader.iter_messages(
                     topics=sorted(topics), log_time_order=True, starting_at=first_ns,
                     ending_at=last_ns):

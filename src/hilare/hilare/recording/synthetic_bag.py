@@ -8,7 +8,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import yaml
 from mcap.writer import CompressionType, Writer
@@ -36,6 +36,7 @@ class SyntheticTopic:
     name: str
     type: str
     offers: list[dict[str, Any]]
+    definition: Optional[str] = None  # ros2msg text; None: built from the installed type
 
 
 def write_bag(directory: Path, topics: Sequence[SyntheticTopic],
@@ -52,8 +53,9 @@ def write_bag(directory: Path, topics: Sequence[SyntheticTopic],
         writer.start(profile="ros2", library="hilare-test")
         channels = {}
         for topic in topics:
-            schema = writer.register_schema(topic.type, "ros2msg",
-                                            message_definition(topic.type).encode())
+            text = (topic.definition if topic.definition is not None
+                    else message_definition(topic.type))
+            schema = writer.register_schema(topic.type, "ros2msg", text.encode())
             channels[topic.name] = writer.register_channel(
                 topic.name, "cdr", schema,
                 {"offered_qos_profiles": yaml.safe_dump(topic.offers, sort_keys=False),
