@@ -604,3 +604,21 @@ def test_progress_line_in_place_on_a_terminal_and_sparse_on_a_pipe() -> None:
     # the first update (a state change) and every PIPE_PROGRESS_EVERY-th one
     assert pipe.getvalue().count("\n") == 3
     assert "\r" not in pipe.getvalue()
+
+
+def test_messages_are_streamed_not_loaded_whole(tmp_path: Path) -> None:
+    import tracemalloc
+
+    n, size = 4000, 2048
+    blob = os.urandom(size)
+    write_bag(tmp_path / "big", [SyntheticTopic("/chatter", STRING, [offer()])],
+              [("/chatter", T0_NS + i * MS, blob) for i in range(n)], chunk_size=256 * 1024)
+    source = open_recording(str(tmp_path / "big"))
+    tracemalloc.start()
+    try:
+        count = sum(1 for _ in source.messages(["/chatter"]))
+        _current, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert count == n
+    assert peak < (n * size) // 4  # about one chunk at a time, not the 8 MB of messages
