@@ -88,7 +88,7 @@ class Trajectory:
         self.pieces: tuple[Primitive, ...] = pieces
         starts: list[Pose2D] = []
         distances: list[float] = []
-        pose, s = start, 0.0
+        pose, s = Pose2D(float(start.x), float(start.y), float(start.theta)), 0.0
         for piece in pieces:
             starts.append(pose)
             distances.append(s)
