@@ -26,6 +26,7 @@ from hilare.models.geometry import wrap_angle
 from hilare.recording.recorder import Recorder
 from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
+from hilare.viz.node import VizNode
 from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
 from hilare_sim.inprocess import InProcessSim
 from hilare_sim.processes import DEFAULT_REALTIME_FACTOR, ProcessRuntime
@@ -204,6 +205,18 @@ class InProcessRuntime:
         self.run.close()
 
 
+def _start_viz(runtime: ScenarioRuntime, scenario: Scenario) -> None:
+    """Start the viz node beside the executive, so that a recording carries ``/viz/world``
+    and ``/viz/robot`` (Foxglove) and ``hilare plot`` finds the world in it."""
+    params = [Parameter("world", value=scenario.world),
+              Parameter("profile", value=scenario.profile)]
+    if isinstance(runtime, InProcessRuntime):
+        runtime.run.add(VizNode, parameter_overrides=params, start_parameter_services=False)
+    elif isinstance(runtime, ProcessRuntime):
+        runtime.harness.add(VizNode(context=runtime.harness.context, parameter_overrides=[
+            *params, Parameter("use_sim_time", value=True)]))
+
+
 def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None,
                  processes: bool = False, realtime_factor: float = DEFAULT_REALTIME_FACTOR,
                  record: Optional[str] = None) -> ScenarioResult:
@@ -221,6 +234,7 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
     bag: Optional[Recorder] = None
     try:
         if record is not None:
+            _start_viz(runtime, scenario)
             bag = Recorder(runtime.executive, record, discovery_period=RECORD_DISCOVERY)
         clients = {name: ModuleClient(runtime.executive, name) for name in scenario.modules}
         recorder = _Recorder(runtime.executive, scenario.expect.posters_written)
