@@ -160,7 +160,7 @@ def snapshot_times(start: float, end: float, every: float) -> list[float]:
     return times
 
 
-def _decode(source: BagSource, topics: Sequence[str], first: Optional[float] = None,
+def decode_messages(source: BagSource, topics: Sequence[str], first: Optional[float] = None,
             last: Optional[float] = None) -> Iterator[tuple[str, float, Any]]:
     """``(topic, log time [s], message)`` of ``topics`` in log-time order; a topic whose type
     cannot be imported is skipped."""
@@ -219,7 +219,7 @@ def read_run(path: str, every: Optional[float] = None) -> RunRecord:
     ref_points: dict[str, list[tuple[float, float]]] = {t: [] for t in references}
     world: list[MarkerSpec] = []
     timeline = _Timeline()
-    for topic, log_time, msg in _decode(source, whole):
+    for topic, log_time, msg in decode_messages(source, whole):
         if topic == TRUTH_TOPIC:
             stamp = header_seconds(msg)
             pose = planar_pose(msg)
@@ -267,7 +267,7 @@ def _snapshot(source: BagSource, types: dict[str, str], t: float) -> Snapshot:
     wanted = [topic for topic in (SCAN_TOPIC, SONAR_TOPIC, *SEGMENT_TOPICS.values(),
                                   FORCE_TOPIC, BAND_TOPIC) if topic in types]
     sonar: dict[int, RangeSample] = {}
-    for topic, log_time, msg in _decode(source, wanted, t - LOOKBACK, t + 1e-6):
+    for topic, log_time, msg in decode_messages(source, wanted, t - LOOKBACK, t + 1e-6):
         if topic == SCAN_TOPIC:
             snap.scan = scan_sample(msg)
         elif topic == SONAR_TOPIC:
