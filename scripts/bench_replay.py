@@ -22,12 +22,15 @@ replay starts paused until the subscriber has matched, then resumes.
    apart from the player's.
 2. **sweep**: ``--sweep-messages`` ``sensor_msgs/LaserScan`` of 361 beams recorded every
    10 ms (a 100 Hz laser, the heaviest stream of a run), replayed at rates 1, 2, 5, 10, ...
-   to a reliable keep-last-10 reader (the suite's ``STREAM_QOS``), ``--repeats`` times per
-   rate. A replay delivers every message when the reader counted them all (the reader is
-   given up to ``--idle`` s after the last publication without a new arrival). Reported per
-   rate: delivered counts, wall time, achieved msg/s; and the fastest rate at which every
-   repeat delivered everything. The sweep stops after two consecutive rates that lose
-   messages. Then one replay at rate 100 000 gives the player's top publishing rate.
+   to a reliable keep-last-10 reader (the depth of the suite's ``STREAM_QOS``) and to a
+   keep-last-1000 one, ``--repeats`` times per rate and reader. A replay delivers every
+   message when the reader counted them all (the reader is given up to ``--idle`` s after
+   the last publication without a new arrival). Reported per rate: delivered counts, wall
+   time, achieved msg/s; and the fastest rate at which every repeat delivered everything.
+   A reader's sweep stops after two consecutive rates that lose messages. Then one replay at
+   rate 100 000 gives the player's top publishing rate. A keep-last-10 reader loses messages
+   whenever its process stalls longer than 10 periods of the stream: on a loaded VM that
+   happens even at rate 1 (see the noise floor).
 
 Usage::
 
@@ -57,6 +60,9 @@ SCAN_BEAMS = 361
 SCAN_PERIOD_MS = 10
 TIMING_GAP_MS = (5, 40)
 SEED = 7
+READERS = {"stream_depth_10": 10, "deep_depth_1000": 1000}
+"""Reader histories: the suite's STREAM_QOS depth, and one deep enough to hold a whole burst
+(so that losses then come from the player or the transport, not from the reader)."""
 TOP_RATE = 100_000.0
 """A rate at which every message is due at once: the player's top publishing rate."""
 
@@ -166,25 +172,30 @@ def bench_sweep(workdir: Path, n: int, idle_s: float, repeats: int) -> dict[str,
                          serialize_message(scan)))
     write_bag(directory, [SyntheticTopic("/bench/scan", "sensor_msgs/msg/LaserScan",
                                          [offer()])], messages)
+    return {"messages": n, "recorded_s": n * SCAN_PERIOD_MS / 1000.0, "repeats": repeats,
+            "readers": {name: _sweep_reader(directory, depth, n, idle_s, repeats)
+                        for name, depth in READERS.items()}}
+
+
+def _sweep_reader(directory: Path, depth: int, n: int, idle_s: float,
+                  repeats: int) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []
     lossy_in_a_row = 0
     for rate in RATES:
-        runs = [_sweep_run(directory, float(rate), n, idle_s) for _ in range(repeats)]
+        runs = [_sweep_run(directory, float(rate), depth, n, idle_s) for _ in range(repeats)]
         delivered: list[int] = [r["delivered"] for r in runs]
         row: dict[str, Any] = {"rate": rate, "delivered": delivered,
-               "wall_s": [r["wall_s"] for r in runs],
-               "msg_per_s": [r["msg_per_s"] for r in runs],
-               "errors": [r["error"] for r in runs if r["error"]]}
+                               "wall_s": [r["wall_s"] for r in runs],
+                               "msg_per_s": [r["msg_per_s"] for r in runs],
+                               "errors": [r["error"] for r in runs if r["error"]]}
         rows.append(row)
-        print(json.dumps(row), file=sys.stderr)
+        print(json.dumps({"reader_depth": depth, **row}), file=sys.stderr)
         lossy_in_a_row = lossy_in_a_row + 1 if min(delivered) < n else 0
         if lossy_in_a_row >= 2:
             break
     full = [r["rate"] for r in rows if min(r["delivered"]) == n]
-    top = _sweep_run(directory, TOP_RATE, n, idle_s)
-    return {"messages": n, "recorded_s": n * SCAN_PERIOD_MS / 1000.0,
-            "reader_qos": "reliable, volatile, keep-last 10", "repeats": repeats,
-            "rates": rows,
+    top = _sweep_run(directory, TOP_RATE, depth, n, idle_s)
+    return {"reader_qos": f"reliable, volatile, keep-last {depth}", "rates": rows,
             "fastest_full_delivery_rate": max(full) if full else None,
             "fastest_rate_below_first_loss": _below_first_loss(rows, n),
             "top_rate": {"rate": TOP_RATE, **top}}
@@ -199,12 +210,13 @@ def _below_first_loss(rows: list[dict[str, Any]], n: int) -> Any:
     return best
 
 
-def _sweep_run(directory: Path, rate: float, n: int, idle_s: float) -> dict[str, Any]:
+def _sweep_run(directory: Path, rate: float, depth: int, n: int, idle_s: float
+               ) -> dict[str, Any]:
+    from rclpy.qos import QoSProfile
     from sensor_msgs.msg import LaserScan
 
-    from hilare.genom.poster import STREAM_QOS
-
-    run = _replay(directory, rate, LaserScan, "/bench/scan", STREAM_QOS, n, idle_s)
+    qos = QoSProfile(depth=depth)  # reliable, volatile, keep-last
+    run = _replay(directory, rate, LaserScan, "/bench/scan", qos, n, idle_s)
     pub = [t for t, _ in run["published"]]
     wall = (pub[-1] - pub[0]) / 1e9 if len(pub) > 1 else 0.0
     return {"published": len(pub), "delivered": len(run["arrivals"]), "wall_s": wall,
