@@ -48,7 +48,15 @@ from hilare.viz.scene import (
     sonar_in_map,
 )
 
-FIGURE_SIZE = (12.0, 10.0)  # [in]
+FIGURE_WIDTH = 12.0  # [in]
+MAP_WIDTH = 9.3  # [in] the map's width in the figure (matplotlib's default margins)
+MAP_HEIGHT_RANGE = (3.0, 10.0)  # [in] the map's height follows its aspect within these
+COLORBAR_ROOM = 0.9  # [in] under the map
+ROW_GAP = 0.55  # [in] between the colour bar and the timeline's title
+TOP_MARGIN = 0.45  # [in] for the map's title
+BOTTOM_MARGIN = 0.6  # [in] for the time axis label
+TIMELINE_HEIGHT = 2.4  # [in]
+FORCE_ARROW_LENGTH = 1.0  # [m] drawn length of the largest force of the run
 DPI = 110
 SNAPSHOT_CMAP = "viridis"
 TRUTH_STYLE: dict[str, Any] = {"color": "black", "linewidth": 1.6}
@@ -107,6 +115,11 @@ def _draw_snapshots(ax: Axes, record: RunRecord, profile: RobotProfile, legend: 
     mounts = {s.index: s.mount for s in profile.sonars}
     pose_at = record.truth.at
     drawn: set[str] = set()
+    forces = {snap.time: placed for snap in record.snapshots if snap.force is not None
+              and (placed := force_in_map(snap.force, pose_at)) is not None}
+    largest = max((float(np.linalg.norm(v)) for _, vectors in forces.values()
+                   for v in vectors.values() if np.all(np.isfinite(v))), default=0.0)
+    force_scale = FORCE_ARROW_LENGTH / largest if largest > 0.0 else 1.0
     for snap in record.snapshots:
         color = cmap(norm(snap.time))
         pose = pose_at(snap.time)
@@ -161,18 +174,19 @@ def _draw_snapshots(ax: Axes, record: RunRecord, profile: RobotProfile, legend: 
                 ax.plot(centres[:, 0], centres[:, 1], color=_rgb(mk.BUBBLE_COLOR),
                         linewidth=0.8, zorder=6)
                 drawn.add("band")
-        if snap.force is not None:
-            placed = force_in_map(snap.force, pose_at)
-            if placed is not None:
-                origin, vectors = placed
-                for name, vector in vectors.items():
-                    if np.any(vector) and np.all(np.isfinite(vector)):
-                        ax.annotate("", xy=tuple(origin + vector), xytext=tuple(origin),
-                                    arrowprops={"arrowstyle": "->", "linewidth": 1.4,
-                                                "color": _rgb(mk.FORCE_COLORS.get(
-                                                    name, mk.OTHER_FORCE_COLOR))},
-                                    zorder=7)
-                        drawn.add(f"force {name}")
+        placed = forces.get(snap.time)
+        if placed is not None:
+            origin, vectors = placed
+            for name, vector in vectors.items():
+                if np.any(vector) and np.all(np.isfinite(vector)):
+                    tip = origin + vector * force_scale
+                    ax.annotate("", xy=(float(tip[0]), float(tip[1])),
+                                xytext=(float(origin[0]), float(origin[1])),
+                                arrowprops={"arrowstyle": "->", "linewidth": 1.4,
+                                            "color": _rgb(mk.FORCE_COLORS.get(
+                                                name, mk.OTHER_FORCE_COLOR))},
+                                zorder=7)
+                    drawn.add(f"force {name}")
     grey = "0.35"
     entries = {
         "footprint": Line2D([], [], color=grey, linewidth=1.3,
@@ -195,7 +209,8 @@ def _draw_snapshots(ax: Axes, record: RunRecord, profile: RobotProfile, legend: 
     for key in sorted(k for k in drawn if k.startswith("force ")):
         name = key.removeprefix("force ")
         legend.append(Line2D([], [], color=_rgb(mk.FORCE_COLORS.get(
-            name, mk.OTHER_FORCE_COLOR)), marker=">", label=f"Avoid {name} (/avoid/force)"))
+            name, mk.OTHER_FORCE_COLOR)), marker=">",
+            label=f"Avoid {name} (/avoid/force; {FORCE_ARROW_LENGTH:g} m = {largest:.3g})"))
         layers.append(key)
     return norm
 
@@ -313,9 +328,9 @@ def plot_run(record: RunRecord, output: str, sketch: Optional[WorldSketch],
     if not os.path.isdir(folder):
         raise ValueError(f"cannot write {output}: no directory {folder}")
     result = PlotResult(output=output, snapshots=len(record.snapshots), notes=list(record.notes))
-    fig = plt.figure(figsize=FIGURE_SIZE, dpi=DPI)
+    fig = plt.figure(figsize=(FIGURE_WIDTH, MAP_HEIGHT_RANGE[1]), dpi=DPI)
     try:
-        grid = fig.add_gridspec(2, 1, height_ratios=(3.4, 1.0), hspace=0.32)
+        grid = fig.add_gridspec(2, 1, height_ratios=(3.4, 1.0), hspace=0.25)
         ax = fig.add_subplot(grid[0])
         legend: list[Any] = []
         if sketch is not None:
@@ -328,6 +343,15 @@ def plot_run(record: RunRecord, output: str, sketch: Optional[WorldSketch],
         sensed: list[FloatArray] = []
         norm = _draw_snapshots(ax, record, profile, legend, result.layers, sensed)
         _limits(ax, record, sketch, profile, sensed)
+        # the figure's height follows the map's aspect: no empty band around a long map
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        map_height = float(np.clip(MAP_WIDTH * (y1 - y0) / (x1 - x0), *MAP_HEIGHT_RANGE))
+        map_row = map_height + COLORBAR_ROOM  # the colour bar takes its room from the map's
+        height = map_row + ROW_GAP + TIMELINE_HEIGHT + TOP_MARGIN + BOTTOM_MARGIN
+        fig.set_size_inches(FIGURE_WIDTH, height)
+        grid.set_height_ratios((map_row, TIMELINE_HEIGHT))
+        grid.update(top=1.0 - TOP_MARGIN / height, bottom=BOTTOM_MARGIN / height,
+                    hspace=ROW_GAP / ((map_row + TIMELINE_HEIGHT) / 2.0))  # of the mean row
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m] (map)")
         ax.set_ylabel("y [m] (map)")
