@@ -148,6 +148,47 @@ def test_plot_without_a_map_says_so(tmp_path: Path) -> None:
     assert record.truth.at(record.start + 0.5) == Pose2D(1.5, 1.0, 0.0)
 
 
+def test_plot_draws_references_forces_and_band_when_recorded(tmp_path: Path) -> None:
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+
+    from hilare_msgs.msg import AvoidForce, Reference
+
+    bag = tmp_path / "avoid"
+    messages = []
+    for k in range(20):
+        t = T0_NS + k * 50_000_000
+        stamp = divmod(t, 1_000_000_000)
+        truth = SimTruth(x=1.0 + 0.05 * k, y=1.0, theta=0.0, clearance=0.5)
+        truth.header.stamp.sec, truth.header.stamp.nanosec = stamp
+        ref = Reference(x=1.1 + 0.05 * k, y=1.0, pose_valid=True)
+        ref.header.stamp.sec, ref.header.stamp.nanosec = stamp
+        force = AvoidForce(control_x=1.3 + 0.05 * k, control_y=1.0, attraction_x=1.0,
+                           repulsion_y=-0.5)
+        force.header.stamp.sec, force.header.stamp.nanosec = stamp
+        force.header.frame_id = "odom"
+        band = PathMsg(poses=[PoseStamped() for _ in range(3)])
+        for i, pose in enumerate(band.poses):
+            pose.pose.position.x = 1.0 + 0.5 * i
+        band.header.stamp.sec, band.header.stamp.nanosec = stamp
+        band.header.frame_id = "map"
+        messages += [("/sim/truth", t, bytes(serialize_message(truth))),
+                     ("/pilo/ref", t, bytes(serialize_message(ref))),
+                     ("/avoid/force", t, bytes(serialize_message(force))),
+                     ("/band/state", t, bytes(serialize_message(band)))]
+    write_bag(bag, [SyntheticTopic("/sim/truth", "hilare_msgs/msg/SimTruth", [offer()]),
+                    SyntheticTopic("/pilo/ref", "hilare_msgs/msg/Reference", [offer()]),
+                    SyntheticTopic("/avoid/force", "hilare_msgs/msg/AvoidForce", [offer()]),
+                    SyntheticTopic("/band/state", "nav_msgs/msg/Path", [offer()])], messages)
+    record = read_run(str(bag), every=0.5)
+    assert record.references["/pilo/ref"].shape == (20, 2)
+    assert all(s.force is not None and s.band is not None for s in record.snapshots)
+    result = plot_recording(str(bag), str(tmp_path / "avoid.png"), world="empty_room")
+    for layer in ("reference /pilo/ref", "force attraction", "force repulsion", "band",
+                  "world"):
+        assert layer in result.layers
+
+
 def test_plot_errors_are_clear(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(PlotError, match="does not exist"):
         read_run(str(tmp_path / "missing"))
