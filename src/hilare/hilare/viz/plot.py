@@ -8,7 +8,8 @@ when recorded), coloured by snapshot time. Bottom: the timeline of each module's
 
 Every sensor sample is drawn with the true pose at its own date (see
 :mod:`hilare.viz.scene`); references and odometry are in ``odom``, drawn in ``map`` as they
-are (odom ≈ map up to the drift the two trajectories show).
+are (odom ≈ map up to the drift the two trajectories show). Moving obstacles are drawn where
+the last recorded ``/viz/world`` put them (``--world``: where they were at t = 0).
 """
 
 from __future__ import annotations
