@@ -4,6 +4,7 @@ rebuilding, opening recordings (good, malformed, truncated). No ``rclpy.init`` h
 from __future__ import annotations
 
 import io
+import itertools
 import os
 import threading
 import time
@@ -16,7 +17,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, Reliabi
 
 from hilare.cli import main
 from hilare.recording.bag_source import BagMessage, open_recording, plan_messages, plan_replay
-from hilare.recording.playback import Playback, PlaybackStatus, progress_text
+from hilare.recording.playback import (
+    MIN_PASS_NS,
+    Playback,
+    PlaybackStatus,
+    progress_text,
+)
 from hilare.recording.playback_clock import PlaybackClock
 from hilare.recording.replay_options import (
     ReplayError,
@@ -219,6 +225,43 @@ def test_engine_loops_until_stopped() -> None:
     assert playback.finished.is_set()
     assert [m.data for m in sink.got[:9]] == [b"m0", b"m1", b"m2"] * 3
     assert playback.passes >= 3
+
+
+def test_engine_loop_pass_lasts_until_the_window_end() -> None:
+    times: list[int] = []
+    sink = Sink()
+
+    def publish(message: BagMessage) -> None:
+        times.append(time.monotonic_ns())
+        sink(message)
+
+    messages = _messages(2, 1 * MS)  # 0 and 1 ms, in a 40 ms window
+    playback = Playback(lambda: iter(messages), publish, PlaybackClock(T0_NS), T0_NS,
+                        loop=True, window_end_ns=T0_NS + 40 * MS)
+    playback.start()
+    assert sink.wait_count(6)
+    playback.stop(timeout=10.0)
+    # each pass starts again no sooner than the window's length after the previous one
+    starts = times[0:6:2]
+    assert all(b - a >= 39 * MS for a, b in itertools.pairwise(starts)), starts
+
+
+def test_engine_loop_of_a_single_instant_is_not_a_busy_loop() -> None:
+    sink = Sink()
+    message = BagMessage("/t", T0_NS, b"only")
+    clock_at_publish: list[int] = []
+    clock = PlaybackClock(T0_NS, rate=1.0)
+
+    def publish(m: BagMessage) -> None:
+        clock_at_publish.append(time.monotonic_ns())
+        sink(m)
+
+    playback = Playback(lambda: iter([message]), publish, clock, T0_NS, loop=True,
+                        window_end_ns=T0_NS)
+    playback.start()
+    assert sink.wait_count(4)
+    playback.stop(timeout=10.0)
+    assert all(b - a >= MIN_PASS_NS for a, b in itertools.pairwise(clock_at_publish[:4]))
 
 
 def test_engine_paused_publishes_nothing_until_play_next() -> None:

@@ -18,6 +18,10 @@ from hilare.recording.bag_source import BagMessage
 from hilare.recording.playback_clock import PlaybackClock
 from hilare.recording.replay_options import ReplayError
 
+MIN_PASS_NS = 1_000_000
+"""[ns] shortest pass of a loop in recorded time: a window of one instant (a single message)
+must not loop as fast as the CPU allows."""
+
 MessageSource = Callable[[], Iterator[BagMessage]]
 Publish = Callable[[BagMessage], None]
 
@@ -37,14 +41,19 @@ class PlaybackStatus:
 
 class Playback:
     """Publish the messages of ``source()`` (called once per pass, log-time order) when
-    ``clock`` reaches their log time; ``loop`` restarts at ``window_start_ns``."""
+    ``clock`` reaches their log time; ``loop`` restarts at ``window_start_ns`` once recorded
+    time reaches the window end."""
 
     def __init__(self, source: MessageSource, publish: Publish, clock: PlaybackClock,
-                 window_start_ns: int, loop: bool = False, delay_s: float = 0.0) -> None:
+                 window_start_ns: int, loop: bool = False, delay_s: float = 0.0,
+                 window_end_ns: Optional[int] = None) -> None:
         self._source = source
         self._publish = publish
         self.clock = clock
         self.window_start_ns = window_start_ns
+        # a pass lasts until the window's end (--duration), never less than MIN_PASS_NS
+        self.pass_end_ns = max(window_end_ns if window_end_ns is not None else window_start_ns,
+                               window_start_ns + MIN_PASS_NS)
         self.loop = loop
         self.delay_s = delay_s
         self._cond = threading.Condition()
@@ -186,10 +195,19 @@ class Playback:
                     self.passes += 1
                     if not self.loop:
                         break
+                    self._wait_until(self.pass_end_ns)
         finally:
             self._close_iterator()
             self.started.set()
             self.finished.set()
+
+    def _wait_until(self, bag_ns: int) -> None:
+        """Under the lock: wait until recorded time reaches ``bag_ns`` or the replay stops."""
+        while not self._stopping:
+            wait = self.clock.wait_seconds(bag_ns)
+            if wait is not None and wait <= 0:
+                return
+            self._cond.wait(wait)
 
     def _close_iterator(self) -> None:
         with self._cond:

@@ -155,7 +155,8 @@ class PlayerNode(Node):
             publish=self._publish,
             clock=PlaybackClock(plan.first_ns, options.rate, options.start_paused,
                                 monotonic_ns),
-            window_start_ns=plan.first_ns, loop=options.loop, delay_s=options.delay)
+            window_start_ns=plan.first_ns, loop=options.loop, delay_s=options.delay,
+            window_end_ns=plan.last_ns)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.clock_publisher: Optional[Publisher] = None
         if options.clock_hz > 0:
