@@ -227,6 +227,22 @@ def test_engine_loops_until_stopped() -> None:
     assert playback.passes >= 3
 
 
+def test_engine_delay_comes_before_the_first_message() -> None:
+    published_at: list[int] = []
+    sink = Sink()
+
+    def publish(message: BagMessage) -> None:
+        published_at.append(time.monotonic_ns())
+        sink(message)
+
+    playback = Playback(lambda: iter(_messages(1, MS)), publish, PlaybackClock(T0_NS), T0_NS,
+                        delay_s=0.05)
+    started_at = time.monotonic_ns()
+    playback.start()
+    assert sink.wait_count(1) and playback.finished.wait(10.0)
+    assert published_at[0] - started_at >= 50 * MS  # never before the delay
+
+
 def test_engine_loop_pass_lasts_until_the_window_end() -> None:
     times: list[int] = []
     sink = Sink()
