@@ -71,9 +71,11 @@ def test_viz_robot_footprint_follows_the_truth(recorded: Path) -> None:
         truth = record.truth.at(header_seconds(msg.markers[0]))
         if footprint is None or truth is None:
             continue
-        # the heading tick starts at the reference point; the node draws the newest truth
-        # (20 Hz) at 5 Hz, so it may be one truth period behind: 0.05 s at <= 0.4 m/s
-        assert math.dist(footprint.points[-2], (truth.x, truth.y)) < 0.03
+        # the heading tick starts at the reference point; the node draws the newest truth it
+        # received (20 Hz, delivered asynchronously): allow 0.15 s behind at <= 0.4 m/s
+        assert math.dist(footprint.points[-2], (truth.x, truth.y)) < 0.06
+        heading = footprint.points[-1] - footprint.points[-2]
+        assert math.atan2(heading[1], heading[0]) == pytest.approx(truth.theta, abs=0.05)
         checked += 1
     assert checked >= 5
 
