@@ -1,0 +1,423 @@
+"""Metrics of the bubble band: the robot's own distance between configurations (thesis §6.1-6.2).
+
+A bubble is "the largest free sphere, in the robot's own metric, around a configuration"
+(§6.1). Two metrics are provided, one per kind of robot:
+
+* :class:`DiffDriveMetric` for a robot with zero turning radius (Hilare2). §6.1 (Fig. 6.1)
+  bounds the displacement of every body point by ``d_t + d_r``: translation plus ``r·|Δθ|``,
+  r the radius of the circle enclosing the body. A differential drive cannot translate
+  sideways, so the path between two configurations is *rotate, translate (forward or
+  backward), rotate* and the distance is ``r|α1| + |pq| + r|α2|`` (our adaptation; deviation
+  from the holonomic ``d_t + d_r`` of Fig. 6.1, which it bounds from above). Along such a path
+  every body point moves at most the path's cost, so the bubble ``{q : d(p, q) < d(p)}``,
+  with ``d(p)`` the Euclidean clearance of the footprint at p, is free; and for connected
+  bubbles the path ``[p, q]`` lies in their union (Prop. 6.3.2 holds: a point at cost s from p
+  is at cost d − s from q).
+* :class:`ReedsSheppMetric` for a car-like robot of turning radius R (§6.2): ``d_cc`` between
+  bubbles, ``d_cs`` to the obstacle segments for the radius. The reference point is measured
+  against obstacles grown by the body's enclosing radius (digest §2.4 proposal, conservative).
+
+Both expose the same vectorised interface (:class:`BubbleMetric`): distances, their gradients
+with respect to both ends (forward finite differences, digest §6.3 proposal), interpolation
+along the path at a fraction of its length, the elementary pieces of the path, and the free
+radius of configurations with its gradient.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from hilare.models.geometry import FloatArray
+from hilare.models.robot import RobotProfile
+from hilare_band import reeds_shepp
+from hilare_band.obstacles import (
+    Clearance,
+    ObstacleSet,
+    PolygonShape,
+    RobotShape,
+    point_clearance,
+    point_segment_distances,
+)
+from hilare_band.pieces import PathPiece, PieceKind, merge_pieces
+
+FD_STEP = 1e-7
+"""Relative step of the finite-difference gradients (times the metric's length scale)."""
+
+
+class BubbleMetric(Protocol):
+    """What the bubble band needs from a metric."""
+
+    @property
+    def angular_scale(self) -> float:
+        """Length per radian used to mix headings with positions [m/rad]."""
+
+    @property
+    def minimum_radius(self) -> float:
+        """Smallest admissible bubble radius R_min [m] (§6.4)."""
+
+    def prepare(self, obstacles: ObstacleSet) -> ObstacleSet:
+        """The obstacle set this metric measures free radii against (grown, for instance)."""
+
+    def distance(self, p: ArrayLike, q: ArrayLike) -> FloatArray:
+        """(N,) distance of each pair."""
+
+    def distance_gradients(
+        self, p: ArrayLike, q: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(N,) distances, (N, 3) ∂d/∂p and (N, 3) ∂d/∂q."""
+
+    def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
+        """(N, 3) configurations at ``fraction`` of the length of the path [p, q]."""
+
+    def pieces(self, p: ArrayLike, q: ArrayLike) -> list[PathPiece]:
+        """Elementary pieces of the path from p to q (one pair)."""
+
+    def free_radius(self, configs: ArrayLike, prepared: ObstacleSet) -> Clearance:
+        """Greatest bubble radius at each configuration, with its gradient (§6.3)."""
+
+
+class _DistanceFn(Protocol):
+    def __call__(self, p: FloatArray, q: FloatArray) -> FloatArray: ...
+
+
+def _fd_gradients(
+    dist: FloatArray, p: FloatArray, q: FloatArray, step: FloatArray,
+    distance_of: _DistanceFn,
+) -> tuple[FloatArray, FloatArray]:
+    """Forward differences of d(p, q) on both arguments, in one batched call."""
+    n = p.shape[0]
+    ps = [p]
+    qs = [q]
+    for k in range(3):
+        dp = p.copy()
+        dp[:, k] += step[k]
+        ps.append(dp)
+        qs.append(q)
+    for k in range(3):
+        dq = q.copy()
+        dq[:, k] += step[k]
+        ps.append(p)
+        qs.append(dq)
+    values = distance_of(np.concatenate(ps[1:]), np.concatenate(qs[1:])).reshape(6, n)
+    grads = (values - dist[None, :]) / np.concatenate([step, step])[:, None]
+    return grads[:3].T.copy(), grads[3:].T.copy()
+
+
+def _pairs(p: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    pa = np.atleast_2d(np.asarray(p, dtype=np.float64))
+    qa = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    if pa.shape[-1] != 3 or qa.shape[-1] != 3:
+        raise ValueError(f"configurations must be (N, 3), got {pa.shape} and {qa.shape}")
+    n = max(pa.shape[0], qa.shape[0])
+    return (
+        np.ascontiguousarray(np.broadcast_to(pa, (n, 3)), dtype=np.float64),
+        np.ascontiguousarray(np.broadcast_to(qa, (n, 3)), dtype=np.float64),
+    )
+
+
+def _wrap(a: FloatArray) -> FloatArray:
+    return np.asarray(np.mod(a + math.pi, 2.0 * math.pi) - math.pi, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class DiffDriveMetric:
+    """Rotate–translate–rotate distance of a zero-turning-radius robot (§6.1, adapted).
+
+    Attributes:
+        shape: the robot body (footprint or disc) whose clearance gives the bubble radius.
+        rotation_radius: weight r of the rotations [m/rad]; default: the body's enclosing
+            radius, so that ``r|Δθ|`` bounds the displacement of every body point (§6.1).
+        min_radius: smallest admissible bubble radius [m] (a clearance margin; the √2·R of
+            §6.4 does not apply with R = 0).
+        reverse: allow backward translations (Hilare2 can reverse).
+    """
+
+    shape: RobotShape
+    rotation_radius: float = -1.0
+    min_radius: float = 0.05
+    reverse: bool = True
+
+    def __post_init__(self) -> None:
+        if self.rotation_radius < 0.0:
+            object.__setattr__(self, "rotation_radius", float(self.shape.enclosing_radius))
+        if not (math.isfinite(self.rotation_radius) and self.rotation_radius >= 0.0):
+            raise ValueError(f"rotation_radius must be >= 0, got {self.rotation_radius!r}")
+        if not (math.isfinite(self.min_radius) and self.min_radius >= 0.0):
+            raise ValueError(f"min_radius must be >= 0, got {self.min_radius!r}")
+
+    @classmethod
+    def for_profile(cls, profile: RobotProfile, min_radius: float = 0.05) -> DiffDriveMetric:
+        """The metric of a differential-drive profile (its footprint)."""
+        return cls(PolygonShape.from_profile(profile), min_radius=min_radius)
+
+    @property
+    def angular_scale(self) -> float:
+        """The rotation weight r [m/rad] (at least 1 cm, so headings stay coupled)."""
+        return max(self.rotation_radius, 0.01)
+
+    @property
+    def minimum_radius(self) -> float:
+        """The configured clearance margin [m]."""
+        return self.min_radius
+
+    def prepare(self, obstacles: ObstacleSet) -> ObstacleSet:
+        """The obstacles as they are: the footprint is measured directly."""
+        return obstacles
+
+    def _terms(
+        self, p: FloatArray, q: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Distance, first and second rotation, signed translation and its heading."""
+        r = self.rotation_radius
+        dx = q[:, 0] - p[:, 0]
+        dy = q[:, 1] - p[:, 1]
+        length = np.hypot(dx, dy)
+        phi = np.arctan2(dy, dx)
+        a1f = _wrap(phi - p[:, 2])
+        a2f = _wrap(q[:, 2] - phi)
+        cost_f = r * (np.abs(a1f) + np.abs(a2f)) + length
+        if self.reverse:
+            a1b = _wrap(phi + math.pi - p[:, 2])
+            a2b = _wrap(q[:, 2] - phi - math.pi)
+            cost_b = r * (np.abs(a1b) + np.abs(a2b)) + length
+            back = cost_b < cost_f
+        else:
+            a1b, a2b, cost_b = a1f, a2f, cost_f
+            back = np.zeros(p.shape[0], dtype=bool)
+        a1 = np.where(back, a1b, a1f)
+        a2 = np.where(back, a2b, a2f)
+        cost = np.where(back, cost_b, cost_f)
+        signed = np.where(back, -length, length)
+        # no translation: a single rotation
+        still = length <= 1e-12
+        turn = _wrap(q[:, 2] - p[:, 2])
+        a1 = np.where(still, turn, a1)
+        a2 = np.where(still, 0.0, a2)
+        cost = np.where(still, r * np.abs(turn), cost)
+        signed = np.where(still, 0.0, signed)
+        heading = p[:, 2] + a1
+        return cost, a1, a2, signed, heading
+
+    def distance(self, p: ArrayLike, q: ArrayLike) -> FloatArray:
+        """``r|α1| + |pq| + r|α2|`` for each pair [m]."""
+        pa, qa = _pairs(p, q)
+        return self._terms(pa, qa)[0]
+
+    def distance_gradients(
+        self, p: ArrayLike, q: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Distances and their forward-difference gradients on both ends."""
+        pa, qa = _pairs(p, q)
+        d = self._terms(pa, qa)[0]
+        step = np.array([1.0, 1.0, 1.0 / self.angular_scale]) * FD_STEP * max(
+            1.0, self.angular_scale
+        )
+        gp, gq = _fd_gradients(d, pa, qa, step, lambda a, b: self._terms(a, b)[0])
+        return d, gp, gq
+
+    def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
+        """Configurations at a fraction of the path's cost (rotations weighted by r)."""
+        pa, qa = _pairs(p, q)
+        cost, a1, a2, signed, heading = self._terms(pa, qa)
+        r = self.rotation_radius
+        s = np.clip(np.broadcast_to(np.asarray(fraction, np.float64), cost.shape), 0.0, 1.0)
+        s = s * cost
+        c1 = r * np.abs(a1)
+        c2 = c1 + np.abs(signed)
+        out = np.empty_like(pa)
+        # first rotation
+        part1 = np.where(c1 > 0.0, np.minimum(s, c1) / np.where(c1 > 0.0, c1, 1.0), 1.0)
+        th1 = pa[:, 2] + part1 * a1
+        # translation
+        dist = np.clip(s - c1, 0.0, np.abs(signed))
+        direction = np.sign(signed)
+        out[:, 0] = pa[:, 0] + direction * dist * np.cos(heading)
+        out[:, 1] = pa[:, 1] + direction * dist * np.sin(heading)
+        # last rotation
+        rest = np.clip(s - c2, 0.0, None)
+        c3 = r * np.abs(a2)
+        part3 = np.where(c3 > 0.0, np.minimum(rest, c3) / np.where(c3 > 0.0, c3, 1.0), 0.0)
+        th = np.where(s <= c1, th1, heading + part3 * a2)
+        if r == 0.0:
+            th = np.where(s >= cost, qa[:, 2], np.where(s <= 0.0, pa[:, 2], heading))
+        out[:, 2] = _wrap(th)
+        return out
+
+    def pieces(self, p: ArrayLike, q: ArrayLike) -> list[PathPiece]:
+        """Turn on the spot, straight line (forward or backward), turn on the spot."""
+        pa, qa = _pairs(p, q)
+        _, a1, a2, signed, _heading = self._terms(pa[:1], qa[:1])
+        start = pa[0]
+        out = [PathPiece(PieceKind.TURN, start, 0.0, angle=float(a1[0]))]
+        out.append(PathPiece(PieceKind.STRAIGHT, out[-1].end, float(signed[0])))
+        out.append(PathPiece(PieceKind.TURN, out[-1].end, 0.0, angle=float(a2[0])))
+        return merge_pieces(out)
+
+    def free_radius(self, configs: ArrayLike, prepared: ObstacleSet) -> Clearance:
+        """Euclidean clearance of the body: the bubble radius of Fig. 6.1."""
+        return self.shape.clearance(configs, prepared)
+
+
+@dataclass(frozen=True)
+class ReedsSheppMetric:
+    """Reeds–Shepp distance of a car-like robot of turning radius R (§6.2).
+
+    Attributes:
+        turning_radius: R [m].
+        body_radius: obstacles are grown by this radius before measuring the reference point
+            (the body's enclosing radius for a conservative bubble; 0 if already grown).
+        min_radius: R_min; default √2·R ("p2R", §6.4, uncertain reading).
+        max_radius: bubble radii are capped here [m] (a smaller bubble is still free); it also
+            bounds the work of the distance search.
+    """
+
+    turning_radius: float
+    body_radius: float = 0.0
+    min_radius: float = -1.0
+    max_radius: float = math.inf
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.turning_radius) and self.turning_radius > 0.0):
+            raise ValueError(f"turning_radius must be > 0, got {self.turning_radius!r}")
+        if not (math.isfinite(self.body_radius) and self.body_radius >= 0.0):
+            raise ValueError(f"body_radius must be >= 0, got {self.body_radius!r}")
+        if self.min_radius < 0.0:
+            object.__setattr__(self, "min_radius", math.sqrt(2.0) * self.turning_radius)
+        if not (math.isfinite(self.min_radius) and self.min_radius >= 0.0):
+            raise ValueError(f"min_radius must be >= 0, got {self.min_radius!r}")
+        if not self.max_radius > 0.0:
+            raise ValueError(f"max_radius must be > 0, got {self.max_radius!r}")
+
+    @classmethod
+    def for_profile(cls, profile: RobotProfile, turning_radius: float) -> ReedsSheppMetric:
+        """A car-like use of ``profile``: obstacles grown by its footprint's enclosing radius."""
+        return cls(turning_radius, body_radius=PolygonShape.from_profile(profile).enclosing_radius)
+
+    @property
+    def angular_scale(self) -> float:
+        """R [m/rad]: an arc of one radian is R long."""
+        return self.turning_radius
+
+    @property
+    def minimum_radius(self) -> float:
+        """R_min [m]."""
+        return self.min_radius
+
+    def prepare(self, obstacles: ObstacleSet) -> ObstacleSet:
+        """The obstacles grown by the body radius."""
+        return obstacles.grown(self.body_radius) if self.body_radius > 0.0 else obstacles
+
+    def distance(self, p: ArrayLike, q: ArrayLike) -> FloatArray:
+        """``d_cc`` for each pair [m]."""
+        pa, qa = _pairs(p, q)
+        return reeds_shepp.distance(pa, qa, self.turning_radius)
+
+    def distance_gradients(
+        self, p: ArrayLike, q: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``d_cc`` and its forward-difference gradients on both ends, in one batch."""
+        pa, qa = _pairs(p, q)
+        n = pa.shape[0]
+        step = np.array([1.0, 1.0, 1.0 / self.turning_radius]) * FD_STEP * self.turning_radius
+        ps = [pa]
+        qs = [qa]
+        for k in range(3):
+            dp = pa.copy()
+            dp[:, k] += step[k]
+            ps.append(dp)
+            qs.append(qa)
+        for k in range(3):
+            dq = qa.copy()
+            dq[:, k] += step[k]
+            ps.append(pa)
+            qs.append(dq)
+        values = reeds_shepp.distance(
+            np.concatenate(ps), np.concatenate(qs), self.turning_radius
+        ).reshape(7, n)
+        d = values[0]
+        diffs = (values[1:] - d[None, :]) / np.concatenate([step, step])[:, None]
+        return d, diffs[:3].T.copy(), diffs[3:].T.copy()
+
+    def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
+        """``p_[p,q](s)`` at the given fractions of the shortest path's length."""
+        pa, qa = _pairs(p, q)
+        paths = reeds_shepp.shortest_paths(pa, qa, self.turning_radius)
+        return reeds_shepp.interpolate(pa, paths, fraction)
+
+    def pieces(self, p: ArrayLike, q: ArrayLike) -> list[PathPiece]:
+        """Arcs and segments of the shortest path."""
+        pa, qa = _pairs(p, q)
+        return reeds_shepp.path_pieces(pa[:1], qa[:1], self.turning_radius)
+
+    def free_radius(self, configs: ArrayLike, prepared: ObstacleSet) -> Clearance:
+        """``d^O_cs`` (§6.3) of each configuration against the (grown) obstacle segments.
+
+        Segments farther (in the Euclidean sense, a lower bound of ``d_cp``) than the best
+        upper bound found at the Euclidean closest points are skipped; the rest go through the
+        exact candidate search of :func:`reeds_shepp.segment_distance`. The gradient is that of
+        ``d_cp`` at the closest point (Danskin, digest §2.4).
+        """
+        cfg = np.atleast_2d(np.asarray(configs, dtype=np.float64))
+        n = cfg.shape[0]
+        r = self.turning_radius
+        radius = np.full(n, self.max_radius)
+        grad = np.zeros((n, 3))
+        witness = np.full((n, 2), np.nan)
+        if len(prepared) > 0:
+            euclid, closest = point_segment_distances(cfg[:, :2], prepared.starts, prepared.ends)
+            # upper bound: d_cp at each segment's Euclidean closest point
+            cos_t, sin_t = np.cos(cfg[:, 2])[:, None], np.sin(cfg[:, 2])[:, None]
+            dx = closest[..., 0] - cfg[:, 0:1]
+            dy = closest[..., 1] - cfg[:, 1:2]
+            upper = reeds_shepp.point_distance_length(
+                cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy, r
+            ).min(axis=1)
+            bound = np.minimum(upper, self.max_radius)
+            rows, cols = np.nonzero(euclid <= bound[:, None] + 1e-12)
+            if rows.size:
+                lengths, points, kinks = reeds_shepp.segment_distance_detailed(
+                    cfg[rows], prepared.starts[cols], prepared.ends[cols], r
+                )
+                order = np.lexsort((lengths, rows))
+                first = np.ones(order.size, dtype=bool)
+                first[1:] = rows[order][1:] != rows[order][:-1]
+                pick = order[first]
+                better = lengths[pick] < radius[rows[pick]]
+                pick = pick[better]
+                who = rows[pick]
+                radius[who] = lengths[pick]
+                witness[who] = points[pick]
+                if who.size:
+                    grad[who] = reeds_shepp.segment_gradient(
+                        cfg[who], prepared.starts[cols[pick]], prepared.ends[cols[pick]],
+                        witness[who], kinks[pick], r,
+                    )
+        inside = prepared.inside_solid(cfg[:, :2]) if prepared.solids else np.zeros(n, bool)
+        colliding = inside | (radius <= 0.0)
+        if np.any(inside):
+            # inside a grown obstacle: leave it along the nearest edge (Euclidean way out)
+            out = point_clearance(cfg[inside, :2], prepared)
+            grad[inside] = out.gradient
+        radius = np.where(colliding, 0.0, radius)
+        return Clearance(radius, grad, colliding, witness)
+
+
+def metric_for_profile(
+    profile: RobotProfile, turning_radius: float = 0.0, min_radius: float = -1.0
+) -> BubbleMetric:
+    """The bubble metric of a robot: diff-drive with R = 0, Reeds–Shepp otherwise."""
+    if turning_radius <= 0.0:
+        return DiffDriveMetric.for_profile(profile, min_radius=0.05 if min_radius < 0 else
+                                           min_radius)
+    metric = ReedsSheppMetric.for_profile(profile, turning_radius)
+    if min_radius >= 0.0:
+        metric = ReedsSheppMetric(turning_radius, metric.body_radius, min_radius)
+    return metric
+
+
+__all__ = ["FD_STEP", "BubbleMetric", "DiffDriveMetric", "ReedsSheppMetric", "metric_for_profile"]

@@ -1,0 +1,670 @@
+"""The Reeds–Shepp metric of a car-like robot, vectorised (thesis §6.2, [Reeds 90], [Soueres 94]).
+
+Three distances are used by the bubble band (digest ``seed-part3-band.md`` §0, §2.2-2.4):
+
+* ``d_cc(p, q)``: length of the shortest Reeds–Shepp path between two configurations, a true
+  metric; "46 simple sequences of at most 5 pieces with at most two cusps" (§6.2). The solver
+  below evaluates the 44 candidate words of the usual formulation (Reeds & Shepp's formulas
+  8.1-8.11 with their time-flip, reflection and backward symmetries) for whole arrays of
+  configuration pairs at once, and keeps the shortest.
+* ``d_cp(p, x)``: configuration to planar point, final heading free, by the closed forms of
+  Table 6.1 (domains j1, j2, j3) and its derivatives of Table 6.2 (j2's ∂/∂y corrected to
+  ``-cos u/sin v``, digest §2.3).
+* ``d_cs(p, S)``: configuration to segment, ``min_{x∈S} d_cp(p, x)`` (§6.2, Fig. 6.4). The
+  minimum is taken over an exhaustive candidate set: the end points, the crossings of the
+  coordinate axes and of the turning circles (where ``d_cp`` has kinks), and for every domain
+  the points where the gradient of its closed form is normal to the segment (digest §2.4,
+  method 1). Every candidate lies on the segment, so the result is never below the true
+  distance; a few uniform samples are added as a safeguard.
+
+Lengths are in metres; the turning radius R scales everything (the words are solved for R = 1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hilare.models.geometry import FloatArray
+from hilare_band.pieces import PathPiece, PieceKind, merge_pieces
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+HALF_PI = 0.5 * math.pi
+_ZERO = 10.0 * np.finfo(np.float64).eps
+
+# segment letters of the words: steering left, straight, steering right, nothing
+_L, _S, _R, _N = 0, 1, 2, 3
+WORD_TYPES: tuple[tuple[int, int, int, int, int], ...] = (
+    (_L, _R, _L, _N, _N),  # 0
+    (_R, _L, _R, _N, _N),  # 1
+    (_L, _R, _L, _R, _N),  # 2
+    (_R, _L, _R, _L, _N),  # 3
+    (_L, _R, _S, _L, _N),  # 4
+    (_R, _L, _S, _R, _N),  # 5
+    (_L, _S, _R, _L, _N),  # 6
+    (_R, _S, _L, _R, _N),  # 7
+    (_L, _R, _S, _R, _N),  # 8
+    (_R, _L, _S, _L, _N),  # 9
+    (_R, _S, _R, _L, _N),  # 10
+    (_L, _S, _L, _R, _N),  # 11
+    (_L, _S, _R, _N, _N),  # 12
+    (_R, _S, _L, _N, _N),  # 13
+    (_L, _S, _L, _N, _N),  # 14
+    (_R, _S, _R, _N, _N),  # 15
+    (_L, _R, _S, _L, _R),  # 16
+    (_R, _L, _S, _R, _L),  # 17
+)
+_WORD_TABLE = np.array(WORD_TYPES, dtype=np.int64)
+_LETTER_KIND = {_L: PieceKind.LEFT, _S: PieceKind.STRAIGHT, _R: PieceKind.RIGHT}
+WORD_NAMES = tuple("".join("LSR"[c] for c in w if c != _N) for w in WORD_TYPES)
+"""Letters of each word type, e.g. ``"LSR"``."""
+
+BoolArray = NDArray[np.bool_]
+
+
+def _mod2pi(x: FloatArray) -> FloatArray:
+    """Angle in [-π, π] keeping the sign convention of the Reeds–Shepp formulas."""
+    v = np.fmod(x, TWO_PI)
+    v = np.where(v < -PI, v + TWO_PI, v)
+    return np.where(v > PI, v - TWO_PI, v)
+
+
+# -- the base formulas of [Reeds 90], for R = 1, each for a whole array -----------------------
+# Each returns (valid, t, u, v): the signed lengths of the word's free pieces.
+
+Formula = tuple[BoolArray, FloatArray, FloatArray, FloatArray]
+
+
+def _lp_sp_lp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.1
+    xi, eta = x - np.sin(phi), y - 1.0 + np.cos(phi)
+    u = np.hypot(xi, eta)
+    t = np.arctan2(eta, xi)
+    v = _mod2pi(phi - t)
+    return (t >= -_ZERO) & (v >= -_ZERO), t, u, v
+
+
+def _lp_sp_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.2
+    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+    u1 = xi * xi + eta * eta
+    ok = u1 >= 4.0
+    u = np.sqrt(np.maximum(u1 - 4.0, 0.0))
+    t = _mod2pi(np.arctan2(eta, xi) + np.arctan2(2.0, u))
+    v = _mod2pi(t - phi)
+    return ok & (t >= -_ZERO) & (v >= -_ZERO), t, u, v
+
+
+def _lp_rm_l(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.3 / 8.4
+    xi, eta = x - np.sin(phi), y - 1.0 + np.cos(phi)
+    u1 = np.hypot(xi, eta)
+    ok = u1 <= 4.0
+    u = -2.0 * np.arcsin(np.clip(0.25 * u1, -1.0, 1.0))
+    t = _mod2pi(np.arctan2(eta, xi) + 0.5 * u + PI)
+    v = _mod2pi(phi - t + u)
+    return ok & (t >= -_ZERO) & (u <= _ZERO), t, u, v
+
+
+def _tau_omega(
+    u: FloatArray, v: FloatArray, xi: FloatArray, eta: FloatArray, phi: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    delta = _mod2pi(u - v)
+    a = np.sin(u) - np.sin(delta)
+    b = np.cos(u) - np.cos(delta) - 1.0
+    t1 = np.arctan2(eta * a - xi * b, xi * a + eta * b)
+    t2 = 2.0 * (np.cos(delta) - np.cos(v) - np.cos(u)) + 3.0
+    tau = np.where(t2 < 0.0, _mod2pi(t1 + PI), _mod2pi(t1))
+    return tau, _mod2pi(tau - u + v - phi)
+
+
+def _lp_rup_lum_rm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.7
+    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+    rho = 0.25 * (2.0 + np.hypot(xi, eta))
+    ok = rho <= 1.0
+    u = np.arccos(np.clip(rho, -1.0, 1.0))
+    t, v = _tau_omega(u, -u, xi, eta, phi)
+    return ok & (t >= -_ZERO) & (v <= _ZERO), t, u, v
+
+
+def _lp_rum_lum_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.8
+    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+    rho = (20.0 - xi * xi - eta * eta) / 16.0
+    u = -np.arccos(np.clip(rho, -1.0, 1.0))
+    ok = (rho >= 0.0) & (rho <= 1.0) & (u >= -HALF_PI)
+    t, v = _tau_omega(u, u, xi, eta, phi)
+    return ok & (t >= -_ZERO) & (v >= -_ZERO), t, u, v
+
+
+def _lp_rm_sm_lm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.9
+    xi, eta = x - np.sin(phi), y - 1.0 + np.cos(phi)
+    rho = np.hypot(xi, eta)
+    ok = rho >= 2.0
+    r = np.sqrt(np.maximum(rho * rho - 4.0, 0.0))
+    u = 2.0 - r
+    t = _mod2pi(np.arctan2(eta, xi) + np.arctan2(r, -2.0))
+    v = _mod2pi(phi - HALF_PI - t)
+    return ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t, u, v
+
+
+def _lp_rm_sm_rm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.10
+    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+    rho = np.hypot(-eta, xi)
+    ok = rho >= 2.0
+    t = np.arctan2(xi, -eta)
+    u = 2.0 - rho
+    v = _mod2pi(t + HALF_PI - phi)
+    return ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t, u, v
+
+
+def _lp_rm_s_lm_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.11
+    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+    rho = np.hypot(xi, eta)
+    u = 4.0 - np.sqrt(np.maximum(rho * rho - 4.0, 0.0))
+    ok = (rho >= 2.0) & (u <= _ZERO)
+    t = _mod2pi(np.arctan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta))
+    v = _mod2pi(t - phi)
+    return ok & (t >= -_ZERO) & (v >= -_ZERO), t, u, v
+
+
+@dataclass(frozen=True)
+class ReedsSheppPaths:
+    """Shortest Reeds–Shepp paths of N configuration pairs, in units of the turning radius.
+
+    Attributes:
+        length: (N,) total length [m] (already multiplied by the radius).
+        word: (N,) index into :data:`WORD_TYPES`.
+        segments: (N, 5) signed piece lengths for R = 1 (arcs: angles [rad]; 0 = unused).
+        radius: the turning radius R [m].
+    """
+
+    length: FloatArray
+    word: NDArray[np.int64]
+    segments: FloatArray
+    radius: float
+
+
+def _candidates(
+    x: FloatArray, y: FloatArray, phi: FloatArray
+) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
+    """Lengths (N, C), word types (C,) and segment lengths (N, C, 5) of the 44 candidates."""
+    n = x.shape[0]
+    lengths: list[FloatArray] = []
+    words: list[int] = []
+    segs: list[FloatArray] = []
+    zero = np.zeros(n)
+    hp = np.full(n, HALF_PI)
+    xb = x * np.cos(phi) + y * np.sin(phi)
+    yb = x * np.sin(phi) - y * np.cos(phi)
+    transforms = (
+        ((x, y, phi), 1.0, False),
+        ((-x, y, -phi), -1.0, False),  # time flip
+        ((x, -y, -phi), 1.0, True),  # reflection
+        ((-x, -y, phi), -1.0, True),  # both
+    )
+    back_transforms = (
+        ((xb, yb, phi), 1.0, False),
+        ((-xb, yb, -phi), -1.0, False),
+        ((xb, -yb, -phi), 1.0, True),
+        ((-xb, -yb, phi), -1.0, True),
+    )
+
+    def add(ok: BoolArray, total: FloatArray, word: int, pieces: tuple[FloatArray, ...]) -> None:
+        lengths.append(np.where(ok, total, np.inf))
+        words.append(word)
+        stacked = np.stack(list(pieces) + [zero] * (5 - len(pieces)), axis=-1)
+        segs.append(stacked)
+
+    # CSC (8.1, 8.2)
+    for formula, base in ((_lp_sp_lp, 14), (_lp_sp_rp, 12)):
+        for (xx, yy, pp), flip, refl in transforms:
+            ok, t, u, v = formula(xx, yy, pp)
+            total = np.abs(t) + np.abs(u) + np.abs(v)
+            add(ok, total, base + int(refl), (flip * t, flip * u, flip * v))
+    # CCC (8.3, 8.4), forward and backward
+    for (xx, yy, pp), flip, refl in transforms:
+        ok, t, u, v = _lp_rm_l(xx, yy, pp)
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v), int(refl), (flip * t, flip * u, flip * v))
+    for (xx, yy, pp), flip, refl in back_transforms:
+        ok, t, u, v = _lp_rm_l(xx, yy, pp)
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v), int(refl), (flip * v, flip * u, flip * t))
+    # CCCC (8.7, 8.8)
+    for (xx, yy, pp), flip, refl in transforms:
+        ok, t, u, v = _lp_rup_lum_rm(xx, yy, pp)
+        total = np.abs(t) + 2.0 * np.abs(u) + np.abs(v)
+        add(ok, total, 2 + int(refl), (flip * t, flip * u, -flip * u, flip * v))
+    for (xx, yy, pp), flip, refl in transforms:
+        ok, t, u, v = _lp_rum_lum_rp(xx, yy, pp)
+        total = np.abs(t) + 2.0 * np.abs(u) + np.abs(v)
+        add(ok, total, 2 + int(refl), (flip * t, flip * u, flip * u, flip * v))
+    # CCSC (8.9, 8.10), forward and backward; a fixed quarter turn
+    for formula, base in ((_lp_rm_sm_lm, 4), (_lp_rm_sm_rm, 8)):
+        for (xx, yy, pp), flip, refl in transforms:
+            ok, t, u, v = formula(xx, yy, pp)
+            total = np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI
+            add(ok, total, base + int(refl), (flip * t, -flip * hp, flip * u, flip * v))
+    for formula, base in ((_lp_rm_sm_lm, 6), (_lp_rm_sm_rm, 10)):
+        for (xx, yy, pp), flip, refl in back_transforms:
+            ok, t, u, v = formula(xx, yy, pp)
+            total = np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI
+            add(ok, total, base + int(refl), (flip * v, flip * u, -flip * hp, flip * t))
+    # CCSCC (8.11): two fixed quarter turns
+    for (xx, yy, pp), flip, refl in transforms:
+        ok, t, u, v = _lp_rm_s_lm_rp(xx, yy, pp)
+        total = np.abs(t) + np.abs(u) + np.abs(v) + PI
+        add(ok, total, 16 + int(refl), (flip * t, -flip * hp, flip * u, -flip * hp, flip * v))
+    return (
+        np.stack(lengths, axis=-1),
+        np.array(words, dtype=np.int64),
+        np.stack(segs, axis=1),
+    )
+
+
+def _relative(p: FloatArray, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """q expressed in the frame of p: (x, y, Δθ) for (N, 3) arrays."""
+    dx = q[:, 0] - p[:, 0]
+    dy = q[:, 1] - p[:, 1]
+    c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
+    return c * dx + s * dy, -s * dx + c * dy, q[:, 2] - p[:, 2]
+
+
+def _pairs(p: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    pa = np.atleast_2d(np.asarray(p, dtype=np.float64))
+    qa = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    if pa.shape[-1] != 3 or qa.shape[-1] != 3:
+        raise ValueError(f"configurations must be (N, 3), got {pa.shape} and {qa.shape}")
+    pa, qa = np.broadcast_arrays(pa, qa)
+    return pa.reshape(-1, 3), qa.reshape(-1, 3)
+
+
+def shortest_paths(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths:
+    """The shortest Reeds–Shepp paths from each ``p`` to each ``q`` ((N, 3) or (3,) each)."""
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"turning radius must be > 0, got {radius!r}")
+    pa, qa = _pairs(p, q)
+    x, y, phi = _relative(pa, qa)
+    lengths, words, segs = _candidates(x / radius, y / radius, phi)
+    best = np.argmin(lengths, axis=1)
+    rows = np.arange(pa.shape[0])
+    return ReedsSheppPaths(
+        length=lengths[rows, best] * radius,
+        word=words[best],
+        segments=segs[rows, best],
+        radius=radius,
+    )
+
+
+def distance(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
+    """``d_cc(p, q)``: shortest Reeds–Shepp length [m] for each pair (§6.2)."""
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"turning radius must be > 0, got {radius!r}")
+    pa, qa = _pairs(p, q)
+    x, y, phi = _relative(pa, qa)
+    lengths, _, _ = _candidates(x / radius, y / radius, phi)
+    return np.asarray(lengths.min(axis=1) * radius, dtype=np.float64)
+
+
+def _advance(
+    x: FloatArray, y: FloatArray, th: FloatArray, letter: NDArray[np.int64], s: FloatArray,
+    radius: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Move by the signed normalised lengths ``s`` along pieces of the given letters."""
+    left = letter == _L
+    right = letter == _R
+    straight = letter == _S
+    nx = np.where(straight, x + radius * s * np.cos(th), x)
+    ny = np.where(straight, y + radius * s * np.sin(th), y)
+    nx = np.where(left, x + radius * (np.sin(th + s) - np.sin(th)), nx)
+    ny = np.where(left, y - radius * (np.cos(th + s) - np.cos(th)), ny)
+    nx = np.where(right, x - radius * (np.sin(th - s) - np.sin(th)), nx)
+    ny = np.where(right, y + radius * (np.cos(th - s) - np.cos(th)), ny)
+    nth = np.where(left, th + s, np.where(right, th - s, th))
+    return nx, ny, nth
+
+
+def interpolate(p: ArrayLike, paths: ReedsSheppPaths, fraction: ArrayLike) -> FloatArray:
+    """Configurations (N, 3) at ``fraction`` ∈ [0, 1] of the length of each path from ``p``.
+
+    This is ``p_[p,q](s)`` of the thesis (§6.3, parameterisation by normalised arc length).
+    """
+    pa = np.atleast_2d(np.asarray(p, dtype=np.float64)).reshape(-1, 3)
+    frac = np.broadcast_to(np.asarray(fraction, dtype=np.float64), paths.length.shape)
+    remaining = np.clip(frac, 0.0, 1.0) * paths.length / paths.radius
+    x, y, th = pa[:, 0].copy(), pa[:, 1].copy(), pa[:, 2].copy()
+    letters = _WORD_TABLE[paths.word]
+    for k in range(5):
+        seg = paths.segments[:, k]
+        step = np.sign(seg) * np.minimum(np.abs(seg), remaining)
+        remaining = remaining - np.abs(step)
+        x, y, th = _advance(x, y, th, letters[:, k], step, paths.radius)
+    out = np.stack([x, y, np.mod(th + PI, TWO_PI) - PI], axis=-1)
+    return np.asarray(out, dtype=np.float64)
+
+
+def path_pieces(p: ArrayLike, q: ArrayLike, radius: float) -> list[PathPiece]:
+    """The elementary pieces (arcs and segments) of the shortest path from ``p`` to ``q``."""
+    paths = shortest_paths(p, q, radius)
+    start = np.atleast_2d(np.asarray(p, dtype=np.float64)).reshape(-1, 3)[0]
+    letters = _WORD_TABLE[int(paths.word[0])]
+    out: list[PathPiece] = []
+    current = start.copy()
+    for k in range(5):
+        letter = int(letters[k])
+        seg = float(paths.segments[0, k])
+        if letter == _N or seg == 0.0:
+            continue
+        kind = _LETTER_KIND[letter]
+        piece = PathPiece(kind, current, seg * radius, radius if kind is not PieceKind.STRAIGHT
+                          else math.inf)
+        out.append(piece)
+        current = piece.end
+    return merge_pieces(out)
+
+
+# -- configuration to point: Table 6.1 / 6.2 ---------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PointDistance:
+    """``d_cp`` of configurations to points and its derivatives (Tables 6.1 and 6.2).
+
+    Attributes:
+        length: (N,) shortest length with free final heading [m].
+        domain: (N,) 1, 2 or 3 for the domains j1, j2, j3 (first quadrant after folding).
+        gradient_point: (N, 2) ∂d/∂(point), world frame.
+        gradient_config: (N, 3) ∂d/∂(x, y, θ) of the configuration, world frame.
+    """
+
+    length: FloatArray
+    domain: NDArray[np.int64]
+    gradient_point: FloatArray
+    gradient_config: FloatArray
+
+
+def _dcp_first_quadrant(
+    x: FloatArray, y: FloatArray, radius: float
+) -> tuple[FloatArray, NDArray[np.int64], FloatArray, FloatArray]:
+    """Length, domain and (∂L/∂X, ∂L/∂Y) for points with X, Y >= 0 in the robot frame.
+
+    Domains of §2.2 (digest, derived): j3 ``l+_v s+_d`` outside the left turning circle C_L with
+    v ∈ [0, π/2]; otherwise j2 ``l-_u l+_v`` inside C_5 (centre (0, -R), radius √5 R);
+    otherwise j1 ``l-_u l+_{π/2} s+_d``.
+    """
+    r = radius
+    # j3: tangent from the point to C_L (centre (0, R))
+    rho2 = x * x + (y - r) ** 2
+    d3 = np.sqrt(np.maximum(rho2 - r * r, 0.0))
+    v3 = np.arctan2(y - r, x) + np.arctan2(r, d3)
+    in_j3 = (rho2 >= r * r) & (v3 >= -1e-12) & (v3 <= HALF_PI + 1e-12)
+    # j2: two arcs about (0, -R) then the second centre
+    s2 = x * x + (y + r) ** 2
+    in_c5 = s2 <= 5.0 * r * r
+    cos_v2 = np.clip((5.0 * r * r - s2) / (4.0 * r * r), -1.0, 1.0)
+    v2 = np.arccos(cos_v2)
+    u2 = np.arctan2(y + r, x) - np.arctan2(2.0 * r - r * cos_v2, r * np.sin(v2))
+    # j1: back-up arc, quarter turn, straight
+    d1 = np.sqrt(np.maximum(s2 - r * r, 0.0)) - 2.0 * r
+    u1 = np.arctan2(y + r, x) - np.arctan2(2.0 * r + d1, r)
+    length = np.where(
+        in_j3, r * v3 + d3, np.where(in_c5, r * (u2 + v2), r * u1 + r * HALF_PI + d1)
+    )
+    domain = np.where(in_j3, 3, np.where(in_c5, 2, 1)).astype(np.int64)
+    # ∇_XY L (Table 6.2 with the signs re-derived): j3 (cos v, sin v), j1 (−sin u, cos u),
+    # j2 (−sin u, cos u)/sin v
+    sin_v2 = np.maximum(np.sin(v2), 1e-12)
+    gx = np.where(in_j3, np.cos(v3), np.where(in_c5, -np.sin(u2) / sin_v2, -np.sin(u1)))
+    gy = np.where(in_j3, np.sin(v3), np.where(in_c5, np.cos(u2) / sin_v2, np.cos(u1)))
+    return np.asarray(length, np.float64), domain, gx, gy
+
+
+def point_distance(configs: ArrayLike, points: ArrayLike, radius: float) -> PointDistance:
+    """``d_cp`` from configurations (N, 3) to points (N, 2) (broadcast), with gradients.
+
+    The point is expressed in the robot frame and folded into the first quadrant by the
+    symmetries about the robot's axes (§2.3).
+    """
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"turning radius must be > 0, got {radius!r}")
+    c = np.atleast_2d(np.asarray(configs, dtype=np.float64))
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    n = max(c.shape[0], pts.shape[0])
+    c = np.broadcast_to(c[:, :3], (n, 3))
+    pts = np.broadcast_to(pts[:, :2], (n, 2))
+    cos_t, sin_t = np.cos(c[:, 2]), np.sin(c[:, 2])
+    dx, dy = pts[:, 0] - c[:, 0], pts[:, 1] - c[:, 1]
+    big_x = cos_t * dx + sin_t * dy
+    big_y = -sin_t * dx + cos_t * dy
+    length, domain, gx1, gy1 = _dcp_first_quadrant(np.abs(big_x), np.abs(big_y), radius)
+    gx = np.where(big_x >= 0.0, gx1, -gx1)
+    gy = np.where(big_y >= 0.0, gy1, -gy1)
+    grad_point = np.stack([cos_t * gx - sin_t * gy, sin_t * gx + cos_t * gy], axis=-1)
+    grad_config = np.stack(
+        [-grad_point[:, 0], -grad_point[:, 1], big_y * gx - big_x * gy], axis=-1
+    )
+    return PointDistance(length, domain, grad_point, grad_config)
+
+
+def point_distance_length(
+    px: FloatArray, py: FloatArray, radius: float
+) -> FloatArray:
+    """``d_cp`` for points already in the robot frame (any shape); the length only."""
+    length, _, _, _ = _dcp_first_quadrant(np.abs(px), np.abs(py), radius)
+    return length
+
+
+# -- configuration to segment -----------------------------------------------------------------
+
+_SAFEGUARD_SAMPLES = np.linspace(0.1, 0.9, 5)
+
+
+def _line_circle(
+    a: FloatArray, e: FloatArray, centre: FloatArray, r: float
+) -> tuple[FloatArray, FloatArray]:
+    """Parameters λ of the two crossings of the line a + λe with a circle (NaN: none)."""
+    ee = np.sum(e * e, axis=-1)
+    w = a - centre
+    b = np.sum(w * e, axis=-1)
+    c = np.sum(w * w, axis=-1) - r * r
+    disc = b * b - ee * c
+    ok = (disc >= 0.0) & (ee > 0.0)
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    safe = np.where(ee > 0.0, ee, 1.0)
+    lam1 = np.where(ok, (-b - root) / safe, np.nan)
+    lam2 = np.where(ok, (-b + root) / safe, np.nan)
+    return lam1, lam2
+
+
+def segment_gradient(
+    configs: FloatArray, starts: FloatArray, ends: FloatArray, closest: FloatArray,
+    kinks: NDArray[np.int64], radius: float, step: float = 1e-7,
+) -> FloatArray:
+    """Gradient (K, 3) of d_cs with respect to the configuration.
+
+    Away from kinks: ∂d_cp/∂p at the closest point (Danskin, digest §2.4). On a kink the
+    closest point stays on the curve attached to the robot (turning circle or axis) while it
+    slides along the segment; the length is re-evaluated at that moving point for perturbed
+    configurations (central differences, cheap: no candidate search).
+    """
+    grad = point_distance(configs, closest, radius).gradient_config
+    on = kinks != KINK_NONE
+    if not np.any(on):
+        return grad
+    c = configs[on]
+    s, e, x = starts[on], ends[on], closest[on]
+    kind = kinks[on]
+    n = c.shape[0]
+    cos0, sin0 = np.cos(c[:, 2]), np.sin(c[:, 2])
+    side = np.sign(-sin0 * (x[:, 0] - c[:, 0]) + cos0 * (x[:, 1] - c[:, 1]))
+    side = np.where(side == 0.0, 1.0, side)
+    seg = e - s
+    ee = np.sum(seg * seg, axis=1)
+    lam0 = np.sum((x - s) * seg, axis=1) / np.where(ee > 0.0, ee, 1.0)
+    steps = np.array([step, step, step / 1.0]) * max(radius, 1.0)
+    values = np.zeros((3, 2, n))
+    for k in range(3):
+        for j, sign in enumerate((1.0, -1.0)):
+            cc = c.copy()
+            cc[:, k] += sign * steps[k]
+            ct, st = np.cos(cc[:, 2]), np.sin(cc[:, 2])
+            # the moving curve: circle about p + side·R·(−sin θ, cos θ), or an axis of p
+            centre = cc[:, :2] + (side * radius)[:, None] * np.stack([-st, ct], axis=1)
+            lam_a, lam_b = _line_circle(s, seg, centre, radius)
+            pick = np.where(np.abs(lam_a - lam0) <= np.abs(lam_b - lam0), lam_a, lam_b)
+            normal_x = np.stack([ct, st], axis=1)  # X = 0 is the line ⊥ heading
+            normal_y = np.stack([-st, ct], axis=1)  # Y = 0 is the line along the heading
+            normal = np.where((kind == KINK_AXIS_X)[:, None], normal_x, normal_y)
+            denom = np.sum(normal * seg, axis=1)
+            lam_axis = np.sum(normal * (cc[:, :2] - s), axis=1) / np.where(
+                np.abs(denom) > 1e-15, denom, 1.0
+            )
+            lam = np.where(kind == KINK_CIRCLE, pick, lam_axis)
+            lam = np.where(np.isfinite(lam), np.clip(lam, 0.0, 1.0), lam0)
+            pts = s + lam[:, None] * seg
+            dx, dy = pts[:, 0] - cc[:, 0], pts[:, 1] - cc[:, 1]
+            values[k, j] = point_distance_length(ct * dx + st * dy, -st * dx + ct * dy, radius)
+    grad[on] = ((values[:, 0] - values[:, 1]) / (2.0 * steps[:, None])).T
+    return grad
+
+
+def segment_candidates(a: FloatArray, b: FloatArray, radius: float) -> FloatArray:
+    """Parameters λ (K, C) on the segments a→b (robot frame, (K, 2)) where d_cp may be least.
+
+    NaN marks a candidate that does not exist. See the module docstring for the list.
+    """
+    r = radius
+    e = b - a
+    ee = np.sum(e * e, axis=-1)
+    nonzero = ee > 1e-24
+    safe_ee = np.where(nonzero, ee, 1.0)
+    norm = np.sqrt(safe_ee)
+    lams: list[FloatArray] = [np.zeros(a.shape[0]), np.ones(a.shape[0])]
+    # axis crossings (kinks of the folding |X|, |Y|)
+    for k in (0, 1):
+        ek = e[:, k]
+        ok = np.abs(ek) > 1e-15
+        lams.append(np.where(ok, -a[:, k] / np.where(ok, ek, 1.0), np.nan))
+    for sx in (1.0, -1.0):
+        for sy in (1.0, -1.0):
+            flip = np.array([sx, sy])
+            af = a * flip
+            ef = e * flip
+            nrm = np.stack([-ef[:, 1], ef[:, 0]], axis=-1) / norm[:, None]
+            # C_L crossings: the j2/j3 boundary, where d_cp has a kink
+            for lam in _line_circle(af, ef, np.array([0.0, r]), r):
+                lams.append(lam)
+            for sign in (1.0, -1.0):
+                nu = sign * nrm
+                # j3: final straight piece along ν, tangent point T(v) on C_L
+                v = np.arctan2(nu[:, 1], nu[:, 0])
+                tangent = np.stack([r * np.sin(v), r * (1.0 - np.cos(v))], axis=-1)
+                d = np.sum(nu * (af - tangent), axis=-1)
+                foot = tangent + d[:, None] * nu
+                lams.append(np.sum((foot - af) * ef, axis=-1) / safe_ee)
+                # j1: final straight piece along ν = (−sin u, cos u), starting at Q(u)
+                u = np.arctan2(-nu[:, 0], nu[:, 1])
+                q = np.stack(
+                    [r * np.cos(u) - 2.0 * r * np.sin(u), r * np.sin(u) + 2.0 * r * np.cos(u) - r],
+                    axis=-1,
+                )
+                d = np.sum(nu * (af - q), axis=-1)
+                foot = q + d[:, None] * nu
+                lams.append(np.sum((foot - af) * ef, axis=-1) / safe_ee)
+                # j2: gradient along the line of centres (−sin u, cos u) = ν; the point is on
+                # the second turning circle, centre C2(u) = (−2R sin u, 2R cos u − R)
+                centre2 = np.stack([-2.0 * r * np.sin(u), 2.0 * r * np.cos(u) - r], axis=-1)
+                ww = af - centre2
+                bb = np.sum(ww * ef, axis=-1)
+                cc = np.sum(ww * ww, axis=-1) - r * r
+                disc = bb * bb - ee * cc
+                ok = disc >= 0.0
+                root = np.sqrt(np.where(ok, disc, 0.0))
+                lams.append(np.where(ok, (-bb - root) / safe_ee, np.nan))
+                lams.append(np.where(ok, (-bb + root) / safe_ee, np.nan))
+    for lam in _SAFEGUARD_SAMPLES:
+        lams.append(np.full(a.shape[0], lam))
+    out = np.stack(lams, axis=-1)
+    out = np.where((out >= 0.0) & (out <= 1.0), out, np.nan)
+    # a degenerate segment is a point: its first end is the only candidate
+    out[~nonzero, 1:] = np.nan
+    return out
+
+
+KINK_NONE, KINK_AXIS_X, KINK_AXIS_Y, KINK_CIRCLE = 0, 1, 2, 3
+"""Where the closest point of a segment lies: a smooth critical point or an end (Danskin's
+rule applies), the crossing of the robot's lateral axis (X = 0) or longitudinal axis (Y = 0),
+or of a turning circle (the j2/j3 boundary)."""
+
+
+def _kink_candidates() -> NDArray[np.int64]:
+    """The kink kind of each entry of :func:`segment_candidates`."""
+    kinds = [KINK_NONE, KINK_NONE, KINK_AXIS_X, KINK_AXIS_Y]
+    for _quadrant in range(4):
+        kinds += [KINK_CIRCLE, KINK_CIRCLE] + [KINK_NONE] * 8
+    kinds += [KINK_NONE] * len(_SAFEGUARD_SAMPLES)
+    return np.array(kinds, dtype=np.int64)
+
+
+_KINKS = _kink_candidates()
+
+
+def segment_distance(
+    configs: ArrayLike, starts: ArrayLike, ends: ArrayLike, radius: float
+) -> tuple[FloatArray, FloatArray]:
+    """``d_cs`` for K (configuration, segment) pairs: lengths (K,) and closest points (K, 2)."""
+    lengths, closest, _ = segment_distance_detailed(configs, starts, ends, radius)
+    return lengths, closest
+
+
+def segment_distance_detailed(
+    configs: ArrayLike, starts: ArrayLike, ends: ArrayLike, radius: float
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """:func:`segment_distance` plus (K,) the kink kind of each closest point (``KINK_*``).
+
+    On a kink Danskin's rule does not give the gradient of d_cs; see :func:`segment_gradient`.
+    """
+    c = np.atleast_2d(np.asarray(configs, dtype=np.float64))
+    s = np.atleast_2d(np.asarray(starts, dtype=np.float64))
+    t = np.atleast_2d(np.asarray(ends, dtype=np.float64))
+    k = max(c.shape[0], s.shape[0])
+    c = np.broadcast_to(c, (k, 3))
+    s = np.broadcast_to(s, (k, 2))
+    t = np.broadcast_to(t, (k, 2))
+    cos_t, sin_t = np.cos(c[:, 2])[:, None], np.sin(c[:, 2])[:, None]
+
+    def to_robot(pts: FloatArray) -> FloatArray:
+        dx = pts[:, 0:1] - c[:, 0:1]
+        dy = pts[:, 1:2] - c[:, 1:2]
+        return np.concatenate([cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy], axis=-1)
+
+    a = to_robot(s)
+    b = to_robot(t)
+    lam = segment_candidates(a, b, radius)  # (K, C)
+    lam_safe = np.where(np.isnan(lam), 0.0, lam)
+    px = a[:, 0:1] + lam_safe * (b[:, 0:1] - a[:, 0:1])
+    py = a[:, 1:2] + lam_safe * (b[:, 1:2] - a[:, 1:2])
+    lengths = point_distance_length(px, py, radius)
+    lengths = np.where(np.isnan(lam), np.inf, lengths)
+    best = np.argmin(lengths, axis=1)
+    rows = np.arange(k)
+    lam_best = lam_safe[rows, best]
+    closest = s + lam_best[:, None] * (t - s)
+    return lengths[rows, best], np.asarray(closest, dtype=np.float64), _KINKS[best]
+
+
+__all__ = [
+    "WORD_NAMES",
+    "WORD_TYPES",
+    "PointDistance",
+    "ReedsSheppPaths",
+    "distance",
+    "interpolate",
+    "path_pieces",
+    "point_distance",
+    "point_distance_length",
+    "segment_candidates",
+    "segment_distance",
+    "segment_distance_detailed",
+    "segment_gradient",
+    "shortest_paths",
+]
