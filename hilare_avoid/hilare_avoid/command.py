@@ -24,6 +24,7 @@ beyond one period's discretisation (covered by ``d_stop``).
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -111,6 +112,104 @@ def braking_speed_cap(free_distance: float, a_max: float, d_stop: float) -> floa
     return math.sqrt(2.0 * a_max * max(0.0, free_distance - d_stop))
 
 
+def closing_constraints(
+    contacts: FloatArray,
+    normals: FloatArray,
+    gaps: FloatArray,
+    limits: LimitsLike,
+    d_stop: float,
+    braking_share: float = 0.5,
+) -> tuple[FloatArray, FloatArray]:
+    """Half-planes ``A (v, ω) ≤ c`` keeping every body point able to stop before its obstacle.
+
+    Rotation-aware extension of the braking cap (proposal, prototype finding 6): the force law
+    acts at the control point and never sees the body's rear, so turning away from an obstacle
+    ahead can swing the rear corners into another one. A body point ``c`` moves at
+    ``(v − ω c_y, ω c_x)``, so its closing speed on an obstacle with normal ``n`` (obstacle →
+    robot) is ``s = a v + b ω`` with ``a = −n_x``, ``b = n_x c_y − n_y c_x``. Braking can reduce
+    ``s`` at ``ā = share·(|a| a_max + |b| α_max)`` (``share`` < 1 because v and ω also have to
+    stop together), so requiring ``s ≤ √(2 ā (gap − d_stop))`` lets the point stop in time.
+    For a pure translation toward a point ahead (share 1) this is ``v ≤ √(2 a_max gap)``.
+
+    Returns:
+        ``A`` (k, 2) and ``c`` (k,).
+    """
+    a = -normals[:, 0]
+    b = normals[:, 0] * contacts[:, 1] - normals[:, 1] * contacts[:, 0]
+    decel = braking_share * (np.abs(a) * limits.a_max + np.abs(b) * limits.alpha_max)
+    bound = np.sqrt(2.0 * decel * np.maximum(gaps - d_stop, 0.0))
+    return np.column_stack((a, b)), bound
+
+
+def safe_command(
+    v_cmd: float,
+    w_cmd: float,
+    constraints: tuple[FloatArray, FloatArray],
+    limits: LimitsLike,
+    reachable: Optional[tuple[float, float, float, float]] = None,
+) -> tuple[float, float]:
+    """The command nearest to (v_cmd, ω_cmd) that meets every half-plane, inside a speed box.
+
+    Nearest in the speeds scaled by (v_max, ω_max); a 2-D quadratic programme solved exactly
+    by enumeration (the optimum is the clamped command itself, a projection on one line, or a
+    vertex of two). ``reachable`` = (v_lo, v_hi, ω_lo, ω_hi) is the box the accelerations allow
+    within one period (default: the speed limits); when the box and the half-planes do not
+    meet (braking started too late), the box point with the least violation is returned.
+    """
+    a_mat, bound = constraints
+    vm, wm = limits.v_max, limits.w_max
+    v_lo, v_hi, w_lo, w_hi = reachable if reachable is not None else (-vm, vm, -wm, wm)
+    lo = np.array([v_lo / vm, w_lo / wm])
+    hi = np.array([v_hi / vm, w_hi / wm])
+    x0 = np.clip(np.array([v_cmd / vm, w_cmd / wm]), lo, hi)
+    if a_mat.shape[0]:
+        scaled = a_mat * np.array([vm, wm])
+        # only the constraints that some command in the box could violate
+        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]])
+        keep = (scaled @ corners.T).max(axis=1) > bound + 1e-12
+        scaled, bound = scaled[keep], bound[keep]
+    else:
+        scaled, bound = np.empty((0, 2)), np.empty(0)
+    if scaled.shape[0] == 0 or bool(np.all(scaled @ x0 <= bound + 1e-12)):
+        return float(x0[0] * vm), float(x0[1] * wm)
+    box = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    box_rhs = np.array([hi[0], -lo[0], hi[1], -lo[1]])
+    rows = np.vstack((scaled, box))
+    rhs = np.concatenate((bound, box_rhs))
+    norm2 = np.maximum((rows * rows).sum(axis=1), 1e-300)
+    # projections of x0 on each line, and the vertices of every pair of lines
+    proj = x0 - ((rows @ x0 - rhs) / norm2)[:, None] * rows
+    i, j = np.triu_indices(rows.shape[0], 1)
+    det = rows[i, 0] * rows[j, 1] - rows[i, 1] * rows[j, 0]
+    ok = np.abs(det) > 1e-12
+    i, j, det = i[ok], j[ok], det[ok]
+    vx = (rhs[i] * rows[j, 1] - rows[i, 1] * rhs[j]) / det
+    vy = (rows[i, 0] * rhs[j] - rhs[i] * rows[j, 0]) / det
+    candidates = np.vstack((proj, np.column_stack((vx, vy)), x0[None, :]))
+    candidates = candidates[np.all(candidates @ box.T <= box_rhs + 1e-9, axis=1)]
+    violation = (candidates @ scaled.T - bound).max(axis=1)
+    feasible = violation <= 1e-9
+    if feasible.any():
+        pool = candidates[feasible]
+        best = pool[np.argmin(((pool - x0) ** 2).sum(axis=1))]
+    else:
+        best = candidates[np.argmin(violation)]
+    return float(best[0] * vm), float(best[1] * wm)
+
+
+def reachable_box(
+    v_prev: float, w_prev: float, dt: float, limits: LimitsLike
+) -> tuple[float, float, float, float]:
+    """(v_lo, v_hi, ω_lo, ω_hi) the saturation of §1.7.5 allows after one period ``dt``."""
+    dv, dw = limits.a_max * dt, limits.alpha_max * dt
+    return (
+        max(-limits.v_max, v_prev - dv),
+        min(limits.v_max, v_prev + dv),
+        max(-limits.w_max, w_prev - dw),
+        min(limits.w_max, w_prev + dw),
+    )
+
+
 def saturated_command(
     v_cmd: float,
     w_cmd: float,
@@ -127,8 +226,11 @@ def saturated_command(
 
 __all__ = [
     "braking_speed_cap",
+    "closing_constraints",
     "damping_force",
     "force_to_command",
     "free_travel",
+    "reachable_box",
+    "safe_command",
     "saturated_command",
 ]

@@ -223,9 +223,18 @@ def point_body_distances(
     Returns:
         ``d`` (m,) [m] and ``normal`` (m, 2).
     """
+    d, normal, _ = point_body_contacts(front, back, half_width, points)
+    return d, normal
+
+
+def point_body_contacts(
+    front: float, back: float, half_width: float, points: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`point_body_distances` plus the closest body point of each (m, 2)."""
     px, py = points[:, 0], points[:, 1]
-    dx = np.clip(px, -back, front) - px
-    dy = np.clip(py, -half_width, half_width) - py
+    cx = np.clip(px, -back, front)
+    cy = np.clip(py, -half_width, half_width)
+    dx, dy = cx - px, cy - py
     d = np.hypot(dx, dy)
     normal = np.empty_like(points)
     inside = d <= 0.0
@@ -234,7 +243,7 @@ def point_body_distances(
     normal[:, 1] = dy / safe
     if inside.any():
         normal[inside] = _escape_normals(front, back, half_width, points[inside])
-    return d, normal
+    return d, normal, np.column_stack((cx, cy))
 
 
 def _escape_normals(front: float, back: float, half_width: float, pts: FloatArray) -> FloatArray:
@@ -267,31 +276,15 @@ def segment_body_distances(
     n = segments.shape[0]
     if n == 0:
         return np.empty(0), np.empty((0, 2))
-    ax, ay, bx, by = segments[:, 0], segments[:, 1], segments[:, 2], segments[:, 3]
-    ex, ey = bx - ax, by - ay
-    # candidates (n, 6): two segment ends against the box, four corners against the segment
-    vx = np.empty((n, 6))
-    vy = np.empty((n, 6))
-    vx[:, 0] = np.clip(ax, -back, front) - ax
-    vy[:, 0] = np.clip(ay, -half_width, half_width) - ay
-    vx[:, 1] = np.clip(bx, -back, front) - bx
-    vy[:, 1] = np.clip(by, -half_width, half_width) - by
-    cx = np.array([front, -back, -back, front])
-    cy = np.array([half_width, half_width, -half_width, -half_width])
-    rel_x = cx[None, :] - ax[:, None]           # (n, 4) corner − a
-    rel_y = cy[None, :] - ay[:, None]
-    length2 = ex * ex + ey * ey
-    t = (rel_x * ex[:, None] + rel_y * ey[:, None]) / length2[:, None]
-    np.clip(t, 0.0, 1.0, out=t)
-    vx[:, 2:] = rel_x - t * ex[:, None]
-    vy[:, 2:] = rel_y - t * ey[:, None]
-    dist2 = vx * vx + vy * vy
+    c = _SegmentCandidates(front, back, half_width, segments)
+    dist2 = c.vx * c.vx + c.vy * c.vy
     best = np.argmin(dist2, axis=1)
     rows = np.arange(n)
     d = np.sqrt(dist2[rows, best])
-    nx, ny = vx[rows, best], vy[rows, best]
+    nx, ny = c.vx[rows, best], c.vy[rows, best]
+    ax, ay, bx, by = segments[:, 0], segments[:, 1], segments[:, 2], segments[:, 3]
     # separating axis test: x extent, y extent, corners on both sides of the segment's line
-    cross = ex[:, None] * rel_y - ey[:, None] * rel_x
+    cross = c.ex[:, None] * c.rel_y - c.ey[:, None] * c.rel_x
     touching = (
         (np.minimum(ax, bx) <= front)
         & (np.maximum(ax, bx) >= -back)
@@ -307,12 +300,69 @@ def segment_body_distances(
     normal[:, 1] = ny / safe
     if touching.any():
         # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
-        length = np.sqrt(length2[touching])
-        sx, sy = -ey[touching] / length, ex[touching] / length
+        length = np.sqrt(c.length2[touching])
+        sx, sy = -c.ey[touching] / length, c.ex[touching] / length
         side = np.where(-(ax[touching] * sx + ay[touching] * sy) >= 0.0, 1.0, -1.0)
         normal[touching, 0] = side * sx
         normal[touching, 1] = side * sy
     return d, normal
+
+
+class _SegmentCandidates:
+    """The six vertex pairs of body/segment distance: two ends vs box, four corners vs segment.
+
+    ``vx, vy`` (n, 6): offsets obstacle point → body point of each pair.
+    """
+
+    def __init__(self, front: float, back: float, half_width: float, segments: FloatArray):
+        n = segments.shape[0]
+        ax, ay, bx, by = segments[:, 0], segments[:, 1], segments[:, 2], segments[:, 3]
+        self.ex, self.ey = bx - ax, by - ay
+        self.vx = np.empty((n, 6))
+        self.vy = np.empty((n, 6))
+        self.vx[:, 0] = np.clip(ax, -back, front) - ax
+        self.vy[:, 0] = np.clip(ay, -half_width, half_width) - ay
+        self.vx[:, 1] = np.clip(bx, -back, front) - bx
+        self.vy[:, 1] = np.clip(by, -half_width, half_width) - by
+        self.cx = np.array([front, -back, -back, front])
+        self.cy = np.array([half_width, half_width, -half_width, -half_width])
+        self.rel_x = self.cx[None, :] - ax[:, None]      # (n, 4) corner − a
+        self.rel_y = self.cy[None, :] - ay[:, None]
+        self.length2 = self.ex * self.ex + self.ey * self.ey
+        t = (self.rel_x * self.ex[:, None] + self.rel_y * self.ey[:, None]) / self.length2[:, None]
+        np.clip(t, 0.0, 1.0, out=t)
+        self.vx[:, 2:] = self.rel_x - t * self.ex[:, None]
+        self.vy[:, 2:] = self.rel_y - t * self.ey[:, None]
+
+
+def segment_contact_candidates(
+    front: float, back: float, half_width: float, segments: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Every vertex pair that can become the contact when the body moves, flattened.
+
+    A moving rectangle meets a segment first either with a corner (against the segment) or
+    with a side (against a segment end), so the six pairs of :func:`segment_body_distances`
+    cover the first contact of any small motion, not only the current closest pair.
+
+    Returns:
+        ``gaps`` (6n,) [m], ``normals`` (6n, 2) obstacle → robot (zero when the gap is 0),
+        ``body_points`` (6n, 2), robot frame.
+    """
+    n = segments.shape[0]
+    if n == 0:
+        return np.empty(0), np.empty((0, 2)), np.empty((0, 2))
+    c = _SegmentCandidates(front, back, half_width, segments)
+    gaps = np.hypot(c.vx, c.vy)
+    safe = np.where(gaps > 0.0, gaps, np.inf)
+    normals = np.stack((c.vx / safe, c.vy / safe), axis=2)
+    body = np.empty((n, 6, 2))
+    body[:, 0, 0] = segments[:, 0] + c.vx[:, 0]
+    body[:, 0, 1] = segments[:, 1] + c.vy[:, 0]
+    body[:, 1, 0] = segments[:, 2] + c.vx[:, 1]
+    body[:, 1, 1] = segments[:, 3] + c.vy[:, 1]
+    body[:, 2:, 0] = c.cx[None, :]
+    body[:, 2:, 1] = c.cy[None, :]
+    return gaps.reshape(-1), normals.reshape(-1, 2), body.reshape(-1, 2)
 
 
 def body_distances(
@@ -340,6 +390,8 @@ __all__ = [
     "ObstacleSet",
     "as_rows",
     "body_distances",
+    "point_body_contacts",
     "point_body_distances",
     "segment_body_distances",
+    "segment_contact_candidates",
 ]

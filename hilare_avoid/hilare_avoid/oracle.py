@@ -14,6 +14,7 @@ This is the deterministic "oracle segments" run of digest §5; the scenario test
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from hilare.models import collision, kinematics
 from hilare.models.geometry import FloatArray, Pose2D, wrap_angle
 from hilare.models.robot import RobotProfile
 from hilare.models.world import Obstacle, World
+from hilare_avoid.matching import classify
 from hilare_avoid.obstacles import ObstacleSet, as_rows
 from hilare_avoid.params import AvoidParams
 from hilare_avoid.rtcam import GOAL, TERMINAL, AvoidOutput, RtCam
@@ -110,12 +112,14 @@ def perceive(
     t: float = 0.0,
     radius: float = SENSING_RADIUS,
     phantoms: Optional[FloatArray] = None,
+    known_only: bool = False,
 ) -> ObstacleSet:
     """Oracle perception: world segments (and phantom segments) within ``radius``, robot frame.
 
-    Known flags come from the world (phantoms are unknown).
+    Known flags come from the world (phantoms are unknown). ``known_only``: the known map
+    only, which is what US_VIR would measure (the virtual perception of §2.3.1).
     """
-    segs = world.segments(t)
+    segs = world.segments(t, known_only=known_only)
     starts, ends, known = segs.starts, segs.ends, segs.known
     if phantoms is not None and len(phantoms):
         starts = np.concatenate([starts, phantoms[:, :2]])
@@ -124,6 +128,39 @@ def perceive(
     s, e, keep = clip_to_disc(starts, ends, pose.position, radius)
     rows = np.hstack([s, e]) if len(s) else np.empty((0, 4))
     return ObstacleSet.from_world_frame(pose, rows, None, known[keep], None)
+
+
+MATCHING_MODES = ("oracle", "none", "model")
+"""How the harness sets known flags: the world's flags, everything unknown, or real matching
+(:func:`hilare_avoid.matching.classify`) against a model world perceived at the believed pose."""
+
+
+def classify_perception(
+    obstacles: ObstacleSet,
+    matching: str,
+    params: AvoidParams,
+    model: Optional[World],
+    believed: Pose2D,
+    t: float,
+    radius: float,
+) -> ObstacleSet:
+    """Known flags per ``matching`` (see :data:`MATCHING_MODES`).
+
+    Raises:
+        ValueError: unknown mode, or ``model`` matching without a model.
+    """
+    if matching == "oracle":
+        return obstacles
+    if matching == "none":
+        return obstacles.with_known(
+            np.zeros(obstacles.segments.shape[0], bool), np.zeros(obstacles.points.shape[0], bool)
+        )
+    if matching == "model":
+        if model is None:
+            raise ValueError("matching='model' needs a model world")
+        virtual = perceive(model, believed, t, radius, known_only=True)
+        return classify(obstacles, virtual.segments, virtual.points, params)
+    raise ValueError(f"matching must be one of {MATCHING_MODES}, got {matching!r}")
 
 
 def _line_deviation(xy: FloatArray, start: FloatArray, goal: FloatArray) -> float:
@@ -206,32 +243,37 @@ def polyline_setpoints(
     waypoints: ArrayLike,
     speed: float,
     dt: float = 0.05,
-    turn_radius: float = 0.5,
     accel: float = 0.3,
+    turn_acceleration: float = 0.3,
+    max_turn_rate: float = 0.6,
     t0: float = 0.0,
 ) -> list[SetPoint]:
-    """A pilot's set-point stream along a polyline with circular fillets (Pilo stand-in).
+    """A pilot's set-point stream along a polyline, corners cut by clothoids (Pilo stand-in).
 
-    Corners are replaced by arcs of ``turn_radius`` (shrunk where the legs are short); the
-    speed profile is trapezoidal (``accel`` from and to rest) at ``speed``; one set-point every
-    ``dt`` with its pose and (v, ω). The last one is flagged ``last``.
+    [K] §2.2.1: the pilot parameterises segments, arcs, clothoids and anticlothoids with the
+    robot's limits. Here each corner becomes a symmetric clothoid/anticlothoid pair (with an
+    arc in the middle when the curvature would exceed ``max_turn_rate/speed``) whose sharpness
+    ``dκ/ds = turn_acceleration/speed²`` keeps dω/dt at ``turn_acceleration``; the speed profile
+    is trapezoidal (``accel`` from and to rest). One set-point every ``dt``, the last flagged.
 
     Raises:
-        ValueError: fewer than two distinct waypoints or a non-positive speed, dt or accel.
+        ValueError: fewer than two waypoints, a non-positive number, or legs too short for
+            the corners.
     """
     pts = as_rows(waypoints, 2, "waypoints")
     if pts.shape[0] < 2:
         raise ValueError("a trajectory needs at least two waypoints")
-    if not (speed > 0.0 and dt > 0.0 and accel > 0.0 and turn_radius >= 0.0):
-        raise ValueError(f"speed, dt, accel must be > 0 and turn_radius >= 0, got {speed}, "
-                         f"{dt}, {accel}, {turn_radius}")
-    xs, ys, hs, ks = _fillet_path(pts, turn_radius, step=0.005)
+    if not min(speed, dt, accel, turn_acceleration, max_turn_rate) > 0.0:
+        raise ValueError(
+            "speed, dt, accel, turn_acceleration and max_turn_rate must be > 0, got "
+            f"{speed}, {dt}, {accel}, {turn_acceleration}, {max_turn_rate}"
+        )
+    xs, ys, hs, ks = _clothoid_path(
+        pts, turn_acceleration / speed**2, max_turn_rate / speed, step=0.005
+    )
     ds = np.hypot(np.diff(xs), np.diff(ys))
     cum = np.concatenate([[0.0], np.cumsum(ds)])
     total = float(cum[-1])
-    if total <= 0.0:
-        raise ValueError("the waypoints do not span a positive length")
-    # trapezoidal profile in time
     ramp = speed / accel
     ramp_len = 0.5 * accel * ramp * ramp
     if 2.0 * ramp_len > total:
@@ -255,67 +297,155 @@ def polyline_setpoints(
         s = min(max(s, 0.0), total)
         x = float(np.interp(s, cum, xs))
         y = float(np.interp(s, cum, ys))
-        j = min(int(np.searchsorted(cum, s, side="right")) - 1, len(hs) - 1)
-        theta = float(hs[max(j, 0)])
-        kappa = float(ks[max(j, 0)])
-        out.append(SetPoint(t0 + t, x, y, theta, v, v * kappa, i == n))
+        theta = float(np.interp(s, cum, hs))
+        kappa = float(np.interp(s, cum, ks))
+        out.append(SetPoint(t0 + t, x, y, wrap_angle(theta), v, v * kappa, i == n))
     return out
 
 
-def _fillet_path(
-    pts: FloatArray, radius: float, step: float
+def stop_and_turn_setpoints(
+    waypoints: ArrayLike,
+    speed: float,
+    dt: float = 0.05,
+    accel: float = 0.3,
+    turn_rate: float = 0.5,
+    turn_acceleration: float = 0.5,
+    t0: float = 0.0,
+) -> list[SetPoint]:
+    """A pilot's stream that stops at each corner and turns in place (arcs of radius 0).
+
+    Each leg is a trapezoidal speed profile from rest to rest (``speed``, ``accel``), each
+    corner a trapezoidal rotation (``turn_rate``, ``turn_acceleration``). The path is the
+    polyline itself, so no corner is cut.
+
+    Raises:
+        ValueError: fewer than two waypoints or a non-positive number.
+    """
+    pts = as_rows(waypoints, 2, "waypoints")
+    if pts.shape[0] < 2:
+        raise ValueError("a trajectory needs at least two waypoints")
+    if not min(speed, dt, accel, turn_rate, turn_acceleration) > 0.0:
+        raise ValueError("speed, dt, accel, turn_rate and turn_acceleration must be > 0")
+    headings = np.arctan2(np.diff(pts[:, 1]), np.diff(pts[:, 0]))
+    rows: list[tuple[float, float, float, float, float, float]] = []
+    t = t0
+    theta = float(headings[0])
+    for k in range(len(pts) - 1):
+        if k > 0:
+            turn = wrap_angle(float(headings[k]) - theta)
+            for tau, a, rate in _trapezoid(abs(turn), turn_rate, turn_acceleration, dt):
+                sign = 1.0 if turn >= 0.0 else -1.0
+                rows.append((t + tau, pts[k, 0], pts[k, 1], theta + sign * a, 0.0, sign * rate))
+            t = rows[-1][0]
+            theta = float(headings[k])
+        a_pt, b_pt = pts[k], pts[k + 1]
+        length = float(np.hypot(*(b_pt - a_pt)))
+        unit = (b_pt - a_pt) / length
+        for tau, dist, v in _trapezoid(length, speed, accel, dt):
+            x, y = a_pt + dist * unit
+            rows.append((t + tau, float(x), float(y), theta, v, 0.0))
+        t = rows[-1][0]
+    out: list[SetPoint] = []
+    for tj, x, y, th, v, w in rows:
+        if out and tj <= out[-1].t + 1e-9:
+            continue   # the joint between two phases is one set-point
+        out.append(SetPoint(tj, x, y, wrap_angle(th), v, w, False))
+    last = out[-1]
+    out[-1] = SetPoint(last.t, last.x, last.y, last.theta, 0.0, 0.0, True)
+    return out
+
+
+def _trapezoid(
+    distance: float, v_max: float, accel: float, dt: float
+) -> list[tuple[float, float, float]]:
+    """(time, travelled, speed) samples every ``dt`` of a rest-to-rest trapezoidal profile."""
+    ramp = v_max / accel
+    if accel * ramp * ramp > distance:
+        v_peak = math.sqrt(accel * distance)
+        ramp, cruise = v_peak / accel, 0.0
+    else:
+        v_peak = v_max
+        cruise = (distance - accel * ramp * ramp) / v_max
+    duration = 2.0 * ramp + cruise
+    out = []
+    for i in range(math.ceil(duration / dt) + 1):
+        t = min(i * dt, duration)
+        if t < ramp:
+            s, v = 0.5 * accel * t * t, accel * t
+        elif t < ramp + cruise:
+            s, v = 0.5 * accel * ramp * ramp + v_peak * (t - ramp), v_peak
+        else:
+            tau = max(0.0, duration - t)
+            s, v = distance - 0.5 * accel * tau * tau, accel * tau
+        out.append((t, min(max(s, 0.0), distance), v))
+    return out
+
+
+def _turn_profile(turn: float, sharpness: float, kappa_max: float, step: float) -> FloatArray:
+    """Curvature samples of a symmetric clothoid-(arc)-anticlothoid turning by ``turn``."""
+    sign = 1.0 if turn > 0.0 else -1.0
+    half = math.sqrt(abs(turn) / sharpness)          # clothoid length without an arc
+    if sharpness * half <= kappa_max:
+        ramp, arc = half, 0.0
+    else:
+        ramp = kappa_max / sharpness
+        arc = (abs(turn) - kappa_max * ramp) / kappa_max
+    length = 2.0 * ramp + arc
+    m = max(4, math.ceil(length / step))
+    s = (np.arange(m) + 0.5) * (length / m)
+    kappa = np.minimum(np.minimum(s, length - s) * sharpness, sharpness * ramp)
+    # scale so that the samples turn by exactly ``turn``
+    kappa *= abs(turn) / (kappa.sum() * (length / m))
+    return np.asarray(sign * kappa)
+
+
+def _clothoid_path(
+    pts: FloatArray, sharpness: float, kappa_max: float, step: float
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Dense samples (x, y, heading, curvature) of the polyline with arcs at the corners."""
-    xs: list[float] = []
-    ys: list[float] = []
-    hs: list[float] = []
-    ks: list[float] = []
-
-    def line(a: FloatArray, b: FloatArray) -> None:
-        length = float(np.hypot(*(b - a)))
-        if length <= 0.0:
-            return
-        heading = math.atan2(b[1] - a[1], b[0] - a[0])
-        m = max(1, math.ceil(length / step))
-        for u in np.linspace(0.0, 1.0, m, endpoint=False):
-            xs.append(float(a[0] + u * (b[0] - a[0])))
-            ys.append(float(a[1] + u * (b[1] - a[1])))
-            hs.append(heading)
-            ks.append(0.0)
-
-    current = pts[0].copy()
-    for i in range(1, len(pts) - 1):
-        a, b, c = pts[i - 1], pts[i], pts[i + 1]
-        h_in = math.atan2(b[1] - a[1], b[0] - a[0])
-        h_out = math.atan2(c[1] - b[1], c[0] - b[0])
-        turn = wrap_angle(h_out - h_in)
-        if abs(turn) < 1e-9 or radius <= 0.0:
-            line(current, b)
-            current = b.copy()
+    """Dense (x, y, heading, curvature) samples of the polyline with clothoid corners."""
+    headings = np.arctan2(np.diff(pts[:, 1]), np.diff(pts[:, 0]))
+    legs = np.hypot(np.diff(pts[:, 0]), np.diff(pts[:, 1]))
+    turns = [wrap_angle(float(h1 - h0)) for h0, h1 in itertools.pairwise(headings)]
+    profiles: list[FloatArray] = []
+    cuts: list[float] = []
+    for turn in turns:
+        if abs(turn) < 1e-9:
+            profiles.append(np.empty(0))
+            cuts.append(0.0)
             continue
-        half = abs(turn) / 2.0
-        r = min(radius, 0.5 * min(float(np.hypot(*(b - a))), float(np.hypot(*(c - b))))
-                / math.tan(half))
-        cut = r * math.tan(half)
-        entry = b - cut * np.array([math.cos(h_in), math.sin(h_in)])
-        exit_ = b + cut * np.array([math.cos(h_out), math.sin(h_out)])
-        line(current, entry)
-        sign = 1.0 if turn > 0 else -1.0
-        centre = entry + r * np.array([-math.sin(h_in), math.cos(h_in)]) * sign
-        m = max(2, math.ceil(r * abs(turn) / step))
-        for u in np.linspace(0.0, 1.0, m, endpoint=False):
-            h = h_in + u * turn
-            xs.append(float(centre[0] + r * math.sin(h) * sign))
-            ys.append(float(centre[1] - r * math.cos(h) * sign))
-            hs.append(h)
-            ks.append(sign / r)
-        current = exit_
-    line(current, pts[-1])
-    xs.append(float(pts[-1][0]))
-    ys.append(float(pts[-1][1]))
-    hs.append(hs[-1] if hs else 0.0)
-    ks.append(0.0)
-    return np.array(xs), np.array(ys), np.array(hs), np.array(ks)
+        kappa = _turn_profile(turn, sharpness, kappa_max, step)
+        step_len = _profile_step(kappa, turn)
+        turned = np.cumsum(kappa * step_len) - 0.5 * kappa * step_len
+        chord = step_len * math.hypot(float(np.cos(turned).sum()), float(np.sin(turned).sum()))
+        profiles.append(kappa)
+        cuts.append(chord / (2.0 * math.cos(abs(turn) / 2.0)))
+    curvature: list[FloatArray] = []
+    lengths: list[FloatArray] = []
+    for k in range(len(legs)):
+        straight = legs[k] - (cuts[k - 1] if k > 0 else 0.0) - (cuts[k] if k < len(turns) else 0.0)
+        if straight < -1e-9:
+            raise ValueError(f"leg {k} ({legs[k]:.2f} m) is too short for its corners")
+        if straight > 0.0:
+            m = max(1, math.ceil(straight / step))
+            curvature.append(np.zeros(m))
+            lengths.append(np.full(m, straight / m))
+        if k < len(turns) and profiles[k].size:
+            curvature.append(profiles[k])
+            lengths.append(np.full(profiles[k].size, _profile_step(profiles[k], turns[k])))
+    kappa = np.concatenate(curvature)
+    ds = np.concatenate(lengths)
+    heading = headings[0] + np.cumsum(kappa * ds)
+    mid = heading - 0.5 * kappa * ds
+    xs = pts[0, 0] + np.concatenate([[0.0], np.cumsum(np.cos(mid) * ds)])
+    ys = pts[0, 1] + np.concatenate([[0.0], np.cumsum(np.sin(mid) * ds)])
+    hs = np.concatenate([[headings[0]], heading])
+    ks = np.concatenate([kappa[:1], kappa])
+    return xs, ys, hs, ks
+
+
+def _profile_step(kappa: FloatArray, turn: float) -> float:
+    """Sample length of a turn profile (its samples integrate to ``turn``)."""
+    return abs(turn) / float(np.abs(kappa).sum())
 
 
 def path_deviation(xy: FloatArray, plan: FloatArray) -> FloatArray:
@@ -342,6 +472,8 @@ def run_rtptcam(
     pose_offset: Optional[Pose2D] = None,
     record: bool = False,
     tracking: Optional[TrackingGains] = None,
+    matching: str = "oracle",
+    model: Optional[World] = None,
 ) -> RunResult:
     """Run RtPtCam on a pilot stream until a terminal status or ``t_max``.
 
@@ -354,6 +486,8 @@ def run_rtptcam(
         pose_offset: error of the robot's pose estimate (world frame translation and rotation
             added to the true pose before Avoid sees it; P6). Perception stays true.
         tracking: gains of Loco's tracking law in NOMINAL.
+        matching: known flags from the world (``oracle``), none (``none``: no adaptation), or
+            real matching against ``model`` (``model``: the map the robot believes in).
     """
     w = as_world(world)
     offset = pose_offset if pose_offset is not None else Pose2D()
@@ -388,7 +522,10 @@ def run_rtptcam(
             state.pose.x + offset.x, state.pose.y + offset.y,
             wrap_angle(state.pose.theta + offset.theta),
         )
-        obstacles = perceive(w, state.pose, t, sensing_radius)
+        obstacles = classify_perception(
+            perceive(w, state.pose, t, sensing_radius), matching, params, model, believed, t,
+            sensing_radius,
+        )
         out = core.step(believed, state.v, state.w, obstacles, dt, now)
         if record:
             outputs.append(out)
@@ -439,14 +576,17 @@ def run_rtptcam(
 __all__ = [
     "COLLISION",
     "GOAL",
+    "MATCHING_MODES",
     "SENSING_RADIUS",
     "TIMEOUT",
     "RunResult",
     "as_world",
+    "classify_perception",
     "clip_to_disc",
     "path_deviation",
     "perceive",
     "polyline_setpoints",
     "run_rtcam",
     "run_rtptcam",
+    "stop_and_turn_setpoints",
 ]

@@ -30,7 +30,7 @@ _POSITIVE = (
 )
 _NON_NEGATIVE = (
     "kappa_tau", "eps_oc_rate", "l_i", "kappa_tau_track", "control_point", "k_v", "d_stop",
-    "braking_band_margin", "track_heading_weight",
+    "braking_band_margin", "track_heading_weight", "phi_tie_band",
 )
 
 
@@ -56,6 +56,9 @@ class AvoidParams:
     k2: float = 2.0             # steering gain (§8)
     d_nc: float = 0.10          # [m] non-collision distance (§8)
     d0: float = 0.8             # [m] clearing distance, RtCam single class (§8)
+    # [rad] facing a segment within this of square, the torque turns away from its bulk
+    # (proposal: the sense of eq. 1.18's F_φ is ill-conditioned at |φ| → π/2)
+    phi_tie_band: float = math.radians(10.0)
     # -- clearance per obstacle class (§2.3.3, digest §4.7)
     d_p: float = 0.15           # [m] planner clearance
     eps_oc_min: float = 0.05    # [m] known-obstacle margin, lower clamp
@@ -82,7 +85,7 @@ class AvoidParams:
     eps_T: float = 0.05  # noqa: N815  [m] "back on track" threshold (ε_T)
     track_heading_weight: float = 0.3  # [m/rad] w_θ of N(p − f̄) = |Δp| + w_θ|Δθ| (proposal)
     delta_m: float = 1.5        # [m] maximum drift δ_m (j2)
-    kappa_tau_track: float = 2.0  # [rad/s per torque unit] RtPtCam (§8, finding 1 of P1)
+    kappa_tau_track: float = 3.0  # [rad/s per torque unit] RtPtCam (§8 gives 2.0; 3.0 passes P2)
     # -- matching real/virtual (§2.3.2, Fig. 2.9)
     eps_s: float = 0.05         # [m]
     eps_d: float = 0.10         # [m]

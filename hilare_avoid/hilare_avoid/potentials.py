@@ -20,8 +20,6 @@ from numpy.typing import ArrayLike
 from hilare.models.geometry import FloatArray
 
 HALF_PI = 0.5 * math.pi
-PERPENDICULAR_TIE = 1e-9
-"""[rad] |φ| this close to π/2 counts as facing the segment squarely (see segment_angles)."""
 
 
 # -- eq. 1.17: non-collision distance ------------------------------------------------------------
@@ -40,21 +38,21 @@ def barrier_gain(k2: float, d0: ArrayLike, d_nc: float) -> FloatArray:
 # -- eq. 1.15: robot-to-segment angle -----------------------------------------------------------
 
 
-def segment_angles(segments: FloatArray) -> FloatArray:
+def segment_angles(segments: FloatArray, tie_band: float = 0.0) -> FloatArray:
     """φ of each segment for a robot heading along +x of the segments' frame (eq. 1.15).
 
     ``φ = arcsin(K(V_s ∧ i)/|V_s|)`` folded into (−π/2, π/2]: φ = θ_robot − ψ_segment modulo π,
     with θ_robot = 0 in the robot frame. Reversing a segment leaves φ unchanged here (the fold
-    is modulo π), so the torque does not depend on how perception orients segments. At the
-    tie |φ| = π/2 the sign is chosen so that the torque turns the robot away from the side
-    where the segment's middle lies (proposal; [K]'s φ interval is open there).
+    is modulo π), so the torque does not depend on how perception orients segments.
+
+    Facing a segment squarely (|φ| within ``tie_band`` of π/2, and always at the exact tie),
+    both parallel headings are about as near and the aligning torque's sense would flip with
+    any noise; there the sign is chosen so that the torque turns the robot away from the side
+    where the segment's middle lies (proposal; [K]'s φ interval is open at ±π/2).
     """
     psi = np.arctan2(segments[:, 3] - segments[:, 1], segments[:, 2] - segments[:, 0])
     phi = np.mod(-psi + HALF_PI, math.pi) - HALF_PI   # into [−π/2, π/2)
-    # Facing a segment squarely, both parallel headings are as near and the fold is a tie:
-    # turn away from the segment's bulk (toward the side of the axle its middle is not on).
-    # Any tilt then keeps that sense, since the fold is continuous off the tie.
-    tie = np.abs(np.abs(phi) - HALF_PI) < PERPENDICULAR_TIE
+    tie = np.abs(np.abs(phi) - HALF_PI) <= max(tie_band, 1e-9)
     if tie.any():
         y_mid = 0.5 * (segments[:, 1] + segments[:, 3])
         phi = np.where(tie, np.where(y_mid < 0.0, -HALF_PI, HALF_PI), phi)

@@ -23,8 +23,9 @@ from hilare_avoid import command, potentials
 from hilare_avoid.obstacles import (
     BodyBox,
     ObstacleSet,
-    point_body_distances,
+    point_body_contacts,
     segment_body_distances,
+    segment_contact_candidates,
 )
 from hilare_avoid.params import AvoidParams
 from hilare_avoid.well import PotentialWellDetector
@@ -60,6 +61,8 @@ class AvoidOutput:
         d0_known, d0_unknown: clearing distances used this cycle [m].
         v_cap: braking-distance speed cap [m/s] (inf when off or nothing ahead).
         rejected: obstacle rows dropped for non-finite coordinates (from the ObstacleSet).
+        projection: RtPtCam projection abscissa on the trajectory [m] (nan for RtCam).
+        target_at_end: RtPtCam: q* is the window end f̄(T') (eq. 2.5/2.7 "else" branch or clip).
     """
 
     v: float
@@ -78,6 +81,8 @@ class AvoidOutput:
     d0_unknown: float = math.nan
     v_cap: float = math.inf
     rejected: int = 0
+    projection: float = math.nan
+    target_at_end: bool = False
 
 
 @dataclass
@@ -90,6 +95,9 @@ class Repulsion:
     active: int
     free_forward: float    # body translation to contact along +x [m]
     free_backward: float   # along −x [m]
+    contacts: FloatArray   # (k, 2) candidate contact body points within the stop horizon
+    normals: FloatArray    # (k, 2) their unit normals obstacle → robot
+    gaps: FloatArray       # (k,) their gaps [m]
 
 
 class ForceField:
@@ -116,6 +124,13 @@ class ForceField:
                 f"d_nc ({params.d_nc}) must be < the unknown-obstacle clearance {self.d0_unknown}"
             )
         self._k1_unknown = params.k1_for(self.d0_unknown)
+        lim = self.limits
+        # farthest a body point can move while braking from full speed (approach_scale input)
+        self.stop_horizon = (
+            lim.v_max**2 / (2.0 * lim.a_max)
+            + profile.footprint_radius() * lim.w_max**2 / (2.0 * lim.alpha_max)
+            + params.d_stop
+        )
 
     def clearances(self, s: float) -> tuple[float, float]:
         """(d0 known, d0 unknown) at curvilinear abscissa / travelled distance ``s``."""
@@ -134,14 +149,25 @@ class ForceField:
         d0_known, d0_unknown = self.clearances(s)
         k1_known = p.k1_for(d0_known)
         segs, pts = obstacles.segments, obstacles.points
+        near_contacts: list[FloatArray] = []
+        near_normals: list[FloatArray] = []
+        near_gaps: list[FloatArray] = []
         if segs.shape[0]:
             d, normal = segment_body_distances(body.front, body.back, body.half_width, segs)
             min_distance = float(d.min())
+            close = d < self.stop_horizon
+            if close.any():
+                gaps, normals, contacts = segment_contact_candidates(
+                    body.front, body.back, body.half_width, segs[close]
+                )
+                near_contacts.append(contacts)
+                near_normals.append(normals)
+                near_gaps.append(gaps)
             d0 = np.where(obstacles.segment_known, d0_known, d0_unknown)
             near = d < d0
             if near.any():
                 k1 = np.where(obstacles.segment_known[near], k1_known, self._k1_unknown)
-                phi = potentials.segment_angles(segs[near])
+                phi = potentials.segment_angles(segs[near], p.phi_tie_band)
                 f_y, tau = potentials.rotational_segment_forces(
                     d[near], phi, d0[near], k1, p.k2, self.classical, p.d_floor
                 )
@@ -149,8 +175,12 @@ class ForceField:
                 torque += float(tau.sum())
                 active += int(near.sum())
         if pts.shape[0]:
-            d, normal = point_body_distances(body.front, body.back, body.half_width, pts)
+            d, normal, contact = point_body_contacts(body.front, body.back, body.half_width, pts)
             min_distance = min(min_distance, float(d.min()))
+            close = d < self.stop_horizon
+            near_contacts.append(contact[close])
+            near_normals.append(normal[close])
+            near_gaps.append(d[close])
             d0 = np.where(obstacles.point_known, d0_known, d0_unknown)
             near = d < d0
             if near.any():
@@ -165,7 +195,15 @@ class ForceField:
             band = body.half_width + p.braking_band_margin
             free_fwd = command.free_travel(body.front, body.back, band, segs, pts, True)
             free_bwd = command.free_travel(body.front, body.back, band, segs, pts, False)
-        return Repulsion(force, torque, min_distance, active, free_fwd, free_bwd)
+        if near_gaps:
+            contacts = np.concatenate(near_contacts)
+            normals = np.concatenate(near_normals)
+            gaps = np.concatenate(near_gaps)
+        else:
+            contacts, normals, gaps = np.empty((0, 2)), np.empty((0, 2)), np.empty(0)
+        return Repulsion(
+            force, torque, min_distance, active, free_fwd, free_bwd, contacts, normals, gaps
+        )
 
     def control_point(self, pose: Pose2D) -> FloatArray:
         """``q = X + l_c R`` (§1.7.5)."""
@@ -197,13 +235,41 @@ class ForceField:
         v_cmd, w_cmd = command.force_to_command(
             (float(f_robot[0]), float(f_robot[1])), rep.torque, p.kappa_v, p.kappa_w, kappa_tau
         )
-        v_cap = math.inf
-        if p.braking_cap:
-            free = rep.free_forward if v_cmd >= 0.0 else rep.free_backward
-            v_cap = command.braking_speed_cap(free, self.limits.a_max, p.d_stop)
-        v_out, w_out = command.saturated_command(v_cmd, w_cmd, v, w, dt, self.limits, v_cap)
+        v_out, w_out, v_cap = self.safety_filter(v_cmd, w_cmd, rep, v, w, dt)
         world = np.array([c * f_robot[0] - s * f_robot[1], s * f_robot[0] + c * f_robot[1]])
         return v_out, w_out, world, v_cap
+
+    def safety_filter(
+        self, v_cmd: float, w_cmd: float, rep: Repulsion, v: float, w: float, dt: float
+    ) -> tuple[float, float, float]:
+        """The command for the next period, kept able to stop before every obstacle.
+
+        Within the speeds reachable from (v, ω) in ``dt`` (the §1.7.5 saturation), the nearest
+        to the command that meets :func:`hilare_avoid.command.closing_constraints`, then the
+        linear cap on :func:`hilare_avoid.command.free_travel`. Returns (v, ω, cap); with
+        ``braking_cap`` off, the plain saturation and an infinite cap.
+        """
+        lim = self.limits
+        if not self.params.braking_cap:
+            v_out, w_out = command.saturated_command(v_cmd, w_cmd, v, w, dt, lim)
+            return v_out, w_out, math.inf
+        constraints = command.closing_constraints(
+            rep.contacts, rep.normals, rep.gaps, lim, self.params.d_stop
+        )
+        box = command.reachable_box(v, w, dt, lim)
+        v_safe, w_safe = command.safe_command(v_cmd, w_cmd, constraints, lim, box)
+        free = rep.free_forward if v_safe >= 0.0 else rep.free_backward
+        v_cap = command.braking_speed_cap(free, lim.a_max, self.params.d_stop)
+        v_out, w_out = command.saturated_command(v_safe, w_safe, v, w, dt, lim, v_cap)
+        return v_out, w_out, v_cap
+
+    def binds(
+        self, v_cmd: float, w_cmd: float, rep: Repulsion, v: float, w: float, dt: float
+    ) -> bool:
+        """True when :meth:`safety_filter` changes this command more than the saturation does."""
+        plain = command.saturated_command(v_cmd, w_cmd, v, w, dt, self.limits)
+        v_safe, w_safe, _ = self.safety_filter(v_cmd, w_cmd, rep, v, w, dt)
+        return abs(v_safe - plain[0]) > 1e-9 or abs(w_safe - plain[1]) > 1e-9
 
     def brake(self, v: float, w: float, dt: float) -> tuple[float, float]:
         """The saturated command toward rest (used once a run has ended)."""

@@ -29,10 +29,14 @@ point) attracts the control point; so the control point is attracted to ``q* + l
 (proposal), which makes the axle land on the last pose at the end of the trajectory.
 
 ``N(p − f̄) = min over the window of |Δp| + w_θ |Δθ|`` (digest §4.3 distance on A = R² × S¹).
+A NOMINAL pass-through whose reference speeds the safety filter would have to change (an
+obstacle inside the braking distance, :meth:`ForceField.binds`) also counts as ``F_r ≠ 0``
+(proposal after prototype finding 6: ``d0c`` can be shorter than the braking distance).
 Failure exits: LOCAL_MINIMUM (eq. 1.23 detector, not while NOMINAL, where the pilot drives),
 MAX_DRIFT (position distance to the window > δ_m, requirement j2). GOAL: the last set-point has
-arrived, the robot is NOMINAL past its time, or heads for ``f̄(T')`` and is within
-``goal_tolerance`` of it.
+arrived and either the robot is NOMINAL past its time within ``goal_tolerance`` of it, or the
+control point heads for ``f̄(T') + l_c R(θ_end)`` and is within ``goal_tolerance`` of it (the
+axle is then within ``goal_tolerance + 2 l_c sin(Δθ/2)`` of the end, Δθ the heading error).
 """
 
 from __future__ import annotations
@@ -337,10 +341,16 @@ class RtPtCam:
         return max(0, int(np.searchsorted(cum, self._s_proj, side="right")) - 1)
 
     def _project_avoidance(self, pose: Pose2D, v: float) -> Optional[float]:
-        """Eq. 2.5: first abscissa ≥ the previous one where (f̄(s) − p)·ṗ ≥ 0."""
+        """Eq. 2.5: first abscissa ≥ the previous one where (f̄(s) − p)·ṗ ≥ 0.
+
+        Backing up (ṗ = −R), the abeam point lies behind the previous projection, so the
+        monotone clamp keeps the previous one (rather than the "no solution" f̄(T') branch,
+        which would throw q* to the end of the window at every reversal).
+        """
         win = self.buffer.window
-        direction = -1.0 if v < 0.0 else 1.0
-        ux, uy = direction * math.cos(pose.theta), direction * math.sin(pose.theta)
+        if v < 0.0:
+            return self._s_proj
+        ux, uy = math.cos(pose.theta), math.sin(pose.theta)
         g = (win[:, 1] - pose.x) * ux + (win[:, 2] - pose.y) * uy
         return first_crossing(g, win[:, 6], self._start_index())
 
@@ -406,7 +416,13 @@ class RtPtCam:
             return self._ended(pose, v, w, obstacles, dt, rep, repulsion, repulsion_norm)
 
         previous = self.state
-        new_state = next_state(previous, repulsion_norm > p.f_eps, track < p.eps_T)
+        repulsed = repulsion_norm > p.f_eps
+        if previous == NOMINAL and not repulsed:
+            # the pass-through must stay brakeable: an obstacle inside the braking distance of
+            # the reference speed counts as F_r ≠ 0 (proposal, prototype finding 6)
+            ahead_ref, _ = buf.at_time(now + dt - self._time_offset)
+            repulsed = self.field.binds(ahead_ref.v, ahead_ref.w, rep, v, w, dt)
+        new_state = next_state(previous, repulsed, track < p.eps_T)
         if previous == NOMINAL and new_state == AVOIDANCE:
             # freeze T1 at the current set-point
             _, j = buf.at_time(now - self._time_offset)
@@ -431,6 +447,7 @@ class RtPtCam:
             )
             target = np.array([reference.x, reference.y])
             force_world = np.asarray(repulsion)
+            at_end = reference.last
             finished = buf.last_received and reference.last
             goal_reached = finished and to_end <= p.goal_tolerance
         else:
@@ -447,9 +464,15 @@ class RtPtCam:
             v_out, w_out, force_world, v_cap = self.field.command(
                 pose, v, w, target, rep, dt, p.kappa_tau_track
             )
-            goal_reached = buf.last_received and at_end and to_end <= p.goal_tolerance
+            # at the end the control point heads for f̄(T') + l_c R(θ_end): done when it is there
+            q = self.field.control_point(pose)
+            goal_reached = (
+                buf.last_received
+                and at_end
+                and math.hypot(q[0] - target[0], q[1] - target[1]) <= p.goal_tolerance
+            )
 
-        near_goal = buf.last_received and to_end <= p.goal_tolerance
+        near_goal = goal_reached or (buf.last_received and to_end <= p.goal_tolerance)
         well = self.detector.update(
             now, v, dt, pose, suppress=(new_state == NOMINAL or near_goal)
         )
@@ -479,6 +502,8 @@ class RtPtCam:
             d0_unknown=d0_unknown,
             v_cap=v_cap,
             rejected=obstacles.rejected,
+            projection=self._s_proj,
+            target_at_end=at_end,
         )
 
     def _waiting(
