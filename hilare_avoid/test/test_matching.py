@@ -1,0 +1,84 @@
+"""P10: real/virtual segment matching, the three tests of Fig. 2.9, and classification."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hilare_avoid.matching import classify, match_points, match_segments
+from hilare_avoid.obstacles import ObstacleSet
+from hilare_avoid.params import AvoidParams
+
+EPS_S, EPS_D, EPS_T = 0.05, 0.10, math.radians(10.0)
+REAL = np.array([[0.0, 1.0, 2.0, 1.0]])
+
+
+def matches(virtual: list[list[float]], real: np.ndarray = REAL) -> bool:
+    return bool(match_segments(real, np.array(virtual), EPS_S, EPS_D, EPS_T)[0])
+
+
+def test_identical_segments_match() -> None:
+    assert matches([[0.0, 1.0, 2.0, 1.0]])
+
+
+def test_lateral_offset_beyond_twice_eps_s_fails_test_1() -> None:
+    assert matches([[0.0, 1.0 + 1.9 * EPS_S, 2.0, 1.0 + 1.9 * EPS_S]])
+    assert not matches([[0.0, 1.0 + 2.1 * EPS_S, 2.0, 1.0 + 2.1 * EPS_S]])
+
+
+def test_collinear_gap_beyond_eps_d_fails_test_2() -> None:
+    assert matches([[2.0 + 0.9 * EPS_D, 1.0, 4.0, 1.0]])
+    assert not matches([[2.0 + 1.1 * EPS_D, 1.0, 4.0, 1.0]])
+
+
+def test_angle_beyond_eps_theta_fails_test_3() -> None:
+    def turned(angle: float) -> list[float]:
+        return [1.0 - math.cos(angle), 1.0 - math.sin(angle), 1.0 + math.cos(angle),
+                1.0 + math.sin(angle)]
+
+    # a rotation about the common middle: little area or gap, only the angle test decides
+    loose = match_segments(REAL, np.array([turned(math.radians(12.0))]), 10.0, 10.0, EPS_T)
+    tight = match_segments(REAL, np.array([turned(math.radians(8.0))]), 10.0, 10.0, EPS_T)
+    assert tight[0] and not loose[0]
+
+
+def test_opposite_orientation_is_reoriented_first() -> None:
+    assert matches([[2.0, 1.0, 0.0, 1.0]])
+    assert matches([[2.0, 1.0 + 1.9 * EPS_S, 0.0, 1.0 + 1.9 * EPS_S]])
+
+
+def test_a_piece_of_a_longer_model_segment_matches() -> None:
+    assert matches([[-3.0, 1.0, 5.0, 1.0]])
+
+
+def test_each_real_segment_gets_its_own_answer() -> None:
+    real = np.array([[0, 1, 2, 1], [0, -1, 2, -1], [5, 5, 6, 6]], dtype=float)
+    virtual = np.array([[0, 1, 2, 1], [5.0, 5.0, 6.0, 6.0]])
+    assert match_segments(real, virtual, EPS_S, EPS_D, EPS_T).tolist() == [True, False, True]
+    assert match_segments(real, np.empty((0, 4)), EPS_S, EPS_D, EPS_T).tolist() == [False] * 3
+
+
+def test_points_match_by_distance() -> None:
+    real = np.array([[1.0, 1.0], [3.0, 3.0]])
+    assert match_points(real, np.array([[1.05, 1.0]]), 0.1).tolist() == [True, False]
+    with pytest.raises(ValueError, match="tol"):
+        match_points(real, real, -1.0)
+
+
+def test_classify_sets_the_known_flags() -> None:
+    obstacles = ObstacleSet.from_arrays(
+        [[0, 1, 2, 1], [0, -1, 2, -1]], [[1.0, 1.02], [4.0, 4.0], [7.0, 7.0]]
+    )
+    virtual_segments = np.array([[0.02, 1.01, 2.0, 1.01], [np.nan, 0, 0, 0]])
+    virtual_points = np.array([[7.05, 7.0]])
+    known = classify(obstacles, virtual_segments, virtual_points, AvoidParams())
+    assert known.segment_known.tolist() == [True, False]
+    # on a virtual segment, far from everything, near a virtual point
+    assert known.point_known.tolist() == [True, False, True]
+
+
+def test_malformed_inputs_are_refused() -> None:
+    with pytest.raises(ValueError, match="virtual segments must have shape"):
+        match_segments(REAL, np.zeros((2, 3)), EPS_S, EPS_D, EPS_T)
+    with pytest.raises(ValueError, match="tolerances must be >= 0"):
+        match_segments(REAL, REAL, -EPS_S, EPS_D, EPS_T)
