@@ -87,9 +87,8 @@ def test_the_filter_stops_a_straight_approach_before_the_wall(profile) -> None:
         box = command.reachable_box(state.v, state.w, dt, limits)
         v, w = command.safe_command(limits.v_max, 0.0, constraints, limits, box)
         state = kinematics.step(state, v, w, dt, limits)
-    gap, _ = segment_body_distances(
-        FRONT, BACK, HALF_WIDTH, np.array([[wall_x - state.pose.x, -2.0, wall_x - state.pose.x, 2.0]])
-    )
+    x = wall_x - state.pose.x
+    gap, _ = segment_body_distances(FRONT, BACK, HALF_WIDTH, np.array([[x, -2.0, x, 2.0]]))
     assert state.v == pytest.approx(0.0, abs=1e-9)
     assert 0.0 < gap[0] <= 0.06
 
@@ -100,9 +99,9 @@ def test_the_filter_stops_the_rear_swinging_into_an_obstacle(profile) -> None:
     post = np.array([[-0.40, -0.42, -0.40, -0.60]])
     gaps, normals, points = segment_contact_candidates(FRONT, BACK, HALF_WIDTH, post)
     constraints = command.closing_constraints(points, normals, gaps, limits, d_stop=0.05)
-    v, w = command.safe_command(0.0, limits.w_max, constraints, limits)
+    _, w = command.safe_command(0.0, limits.w_max, constraints, limits)
     assert w == pytest.approx(0.0, abs=1e-12)
-    v, w = command.safe_command(0.0, -limits.w_max, constraints, limits)   # away: allowed
+    _, w = command.safe_command(0.0, -limits.w_max, constraints, limits)   # away: allowed
     assert w == pytest.approx(-limits.w_max)
 
 

@@ -17,7 +17,9 @@ from hilare_avoid.obstacles import (
 )
 
 FRONT, BACK, HALF_WIDTH = 0.45, 0.45, 0.375
-BODY = Polygon([[FRONT, HALF_WIDTH], [-BACK, HALF_WIDTH], [-BACK, -HALF_WIDTH], [FRONT, -HALF_WIDTH]])
+BODY = Polygon(
+    [[FRONT, HALF_WIDTH], [-BACK, HALF_WIDTH], [-BACK, -HALF_WIDTH], [FRONT, -HALF_WIDTH]]
+)
 
 
 def test_body_box_comes_from_the_profile(profile) -> None:
@@ -111,7 +113,10 @@ def test_concatenate_and_empty() -> None:
 
 @pytest.mark.parametrize(
     ("segments", "points", "message"),
-    [([[1, 2, 3]], None, "segments must have shape"), (None, [[1, 2, 3]], "points must have shape")],
+    [
+        ([[1, 2, 3]], None, "segments must have shape"),
+        (None, [[1, 2, 3]], "points must have shape"),
+    ],
 )
 def test_malformed_arrays_are_refused(segments, points, message: str) -> None:
     with pytest.raises(ValueError, match=message):
