@@ -9,7 +9,6 @@ import pytest
 from hilare.models.geometry import Pose2D
 from hilare_avoid.obstacles import ObstacleSet
 from hilare_avoid.oracle import run_rtcam
-from hilare_avoid.params import AvoidParams
 from hilare_avoid.rtcam import GOAL, LOCAL_MINIMUM, RUNNING, RtCam
 
 NO_WALLS = np.empty((0, 4))
