@@ -227,6 +227,19 @@ def test_engine_loops_until_stopped() -> None:
     assert playback.passes >= 3
 
 
+def test_engine_timeline_held_before_the_start_and_after_the_end() -> None:
+    sink = Sink()
+    messages = _messages(3, 1 * MS)
+    playback = Playback(lambda: iter(messages), sink, PlaybackClock(T0_NS, rate=10.0),
+                        T0_NS, window_end_ns=T0_NS + 2 * MS)
+    assert playback.timeline_ns() == T0_NS  # not started: the window start
+    playback.start()
+    assert playback.finished.wait(10.0)
+    assert playback.clock.now() > T0_NS + 2 * MS  # the clock runs on ...
+    assert playback.timeline_ns() == T0_NS + 2 * MS  # ... what /clock shows does not
+    assert playback.status().elapsed_ns == 2 * MS
+
+
 def test_engine_delay_comes_before_the_first_message() -> None:
     published_at: list[int] = []
     sink = Sink()

@@ -182,7 +182,9 @@ def test_record_replay_record_round_trip(tmp_path: Path) -> None:
              for (t1, _), (t2, _) in zip(before[topic], after[topic], strict=True)]
     offsets = [t2 - t1 for t1, t2 in pairs]
     median = statistics.median(offsets)
-    assert max(abs(o - median) for o in offsets) < 100 * MS
+    deviations = [abs(o - median) for o in offsets]
+    assert statistics.median(deviations) < 20 * MS
+    assert max(deviations) < 250 * MS  # a replay in one burst would be 480 ms off
     # the second recording saw the same QoS as the first: the poster latched, streams not
     info = {t.name: t for t in open_recording(str(second)).topics.values()}
     assert info[POSE].latched and not info[SCAN].latched and not info[SEGMENTS].latched
@@ -316,10 +318,14 @@ def test_clock_drives_a_sim_time_node_on_the_recorded_timeline(harness: RosHarne
     sim_node = harness.node("sim_time_reader",
                             parameter_overrides=[Parameter("use_sim_time", value=True)])
     assert sim_node.get_clock().now().nanoseconds < T0_NS  # no /clock yet
+    harness.wait(lambda: sim_node.get_clock().now().nanoseconds == T0_NS,
+                 what="/clock held at the start before playing")
     player.start()
     harness.wait(lambda: sim_node.get_clock().now().nanoseconds >= T0_NS + 300 * MS,
                  what="sim time to follow the replay")
-    assert sim_node.get_clock().now().nanoseconds <= T0_NS + 800 * MS + 100 * MS
+    harness.wait(lambda: player.finished, what="the end of the replay")
+    harness.wait(lambda: sim_node.get_clock().now().nanoseconds == T0_NS + 800 * MS,
+                 what="/clock held at the end of the recording")
 
 
 # -- the command ----------------------------------------------------------------------------

@@ -51,6 +51,7 @@ class Playback:
         self._publish = publish
         self.clock = clock
         self.window_start_ns = window_start_ns
+        self.window_end_ns = window_end_ns
         # a pass lasts until the window's end (--duration), never less than MIN_PASS_NS
         self.pass_end_ns = max(window_end_ns if window_end_ns is not None else window_start_ns,
                                window_start_ns + MIN_PASS_NS)
@@ -126,10 +127,22 @@ class Playback:
             self._cond.notify_all()
             return True
 
+    def timeline_ns(self) -> int:
+        """The recorded time reached, held at the window start until playing starts and at
+        the end of the pass once it is over (what ``/clock`` shows)."""
+        with self._cond:
+            return self._timeline_ns()
+
+    def _timeline_ns(self) -> int:
+        if not self.started.is_set():
+            return self.window_start_ns
+        now = max(self.clock.now(), self.window_start_ns)
+        return now if self.window_end_ns is None else min(now, self.window_end_ns)
+
     def status(self) -> PlaybackStatus:
         """Where the replay is."""
         with self._cond:
-            now = self.clock.now()
+            now = self._timeline_ns()
             return PlaybackStatus(
                 bag_ns=now, elapsed_ns=max(0, now - self.window_start_ns),
                 paused=self.clock.paused, rate=self.clock.rate, published=self.published,

@@ -191,7 +191,7 @@ class PlayerNode(Node):
         if self.clock_publisher is None:
             return
         msg = ClockMsg()
-        now = self.playback.clock.now()
+        now = self.playback.timeline_ns()
         msg.clock.sec, msg.clock.nanosec = divmod(now, 1_000_000_000)
         self.clock_publisher.publish(msg)
 
