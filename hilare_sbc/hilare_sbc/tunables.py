@@ -95,7 +95,7 @@ class ContactGains:
     """
 
     cruise_speed: float = 0.3
-    damping: float = 1.2
+    damping: float = 3.0
     barrier: float = 0.002
     saturation_distance: float = 1.0
     switch_slope: float = 10.0

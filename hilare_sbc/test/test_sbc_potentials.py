@@ -1,5 +1,6 @@
 """The primitive potentials and switching functions of the task potential (§3.2-3.6, §1.6)."""
 
+import itertools
 import math
 
 import numpy as np
@@ -49,7 +50,7 @@ def test_distance_budget_falls_from_one_to_zero_when_the_budget_is_used() -> Non
     assert pot.distance_budget(2.0, 2.0, 10.0) == 0.0
     assert pot.distance_budget(2.0, 3.0, 10.0) == 0.0
     values = [pot.distance_budget(2.0, s, 10.0) for s in np.linspace(0, 2.0, 50)]
-    assert all(a >= b for a, b in zip(values, values[1:]))
+    assert all(a >= b for a, b in itertools.pairwise(values))
     # fig. 3.3: a larger λ keeps the function near 1 until closer to the budget
     assert pot.distance_budget(2.0, 1.8, 10.0) > pot.distance_budget(2.0, 1.8, 1.0)
 
