@@ -130,10 +130,10 @@ def test_T7_rotational_is_almost_unaffected_by_a_parallel_wall() -> None:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the goal lies 0.45 m from the wall, inside d0 = 0.8: the classical repulsion "
-    "(≈0.85 there) moves the potential minimum about 0.23 m from the goal (§2.1 asks d0 < the "
-    "obstacle-goal distance), so the classical run ends LOCAL_MINIMUM, not GOAL, at 0.05 m "
-    "tolerance",
+    reason="the goal lies 0.45 m from the wall, inside d0 = 0.8 (§2.1 asks d0 below the "
+    "obstacle-goal distance): the classical repulsion there (about 0.85, φ² ≡ 1) moves the "
+    "potential minimum off the goal, and the run settles 0.13 m from it, beyond the 0.05 m "
+    "tolerance, so it ends LOCAL_MINIMUM",
 )
 def test_T7_classical_also_reaches_the_goal() -> None:
     assert run("T7", "classical").status == GOAL
