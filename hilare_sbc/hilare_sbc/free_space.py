@@ -205,6 +205,10 @@ class ArcAction(Action):
         deceleration = g.deceleration_fraction * min(lim.a_max, lim.alpha_max * r)
         # the signed remaining rotation sets ω's sign; the path length sets the speed
         speed = braking_speed(r * remaining, speed_limit, deceleration, dt)
+        # ramp the path speed ourselves so that v and ω stay in the ratio r (the per-axis
+        # saturations of Loco would otherwise bend the arc while accelerating)
+        reachable = abs(self.integrator.v) + deceleration * dt
+        speed = math.copysign(min(abs(speed), reachable), speed)
         turn_sign = math.copysign(1.0, self.arc.dtheta)
         v = self.arc.direction.sign * turn_sign * speed
         self.integrator.command(v, speed / r, dt)
