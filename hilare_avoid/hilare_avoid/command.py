@@ -91,8 +91,8 @@ def free_travel(
         tb = (half_width - y1) / safe
         lo_raw, hi_raw = np.minimum(ta, tb), np.maximum(ta, tb)
         keep = np.where(flat, np.abs(y1) <= half_width, (lo_raw <= 1.0) & (hi_raw >= 0.0))
-        t_lo = np.where(flat, 0.0, np.clip(lo_raw, 0.0, 1.0))
-        t_hi = np.where(flat, 1.0, np.clip(hi_raw, 0.0, 1.0))
+        t_lo = np.where(flat, 0.0, np.minimum(np.maximum(lo_raw, 0.0), 1.0))
+        t_hi = np.where(flat, 1.0, np.minimum(np.maximum(hi_raw, 0.0), 1.0))
         if keep.any():
             dx = x2 - x1
             xa = x1 + t_lo * dx
@@ -161,7 +161,9 @@ def safe_command(
     v_lo, v_hi, w_lo, w_hi = reachable if reachable is not None else (-vm, vm, -wm, wm)
     lo = np.array([v_lo / vm, w_lo / wm])
     hi = np.array([v_hi / vm, w_hi / wm])
-    x0 = np.clip(np.array([v_cmd / vm, w_cmd / wm]), lo, hi)
+    x0 = np.array(
+        [min(max(v_cmd / vm, lo[0]), hi[0]), min(max(w_cmd / wm, lo[1]), hi[1])]
+    )
     if a_mat.shape[0]:
         scaled = a_mat * np.array([vm, wm])
         # only the constraints that some command in the box could violate

@@ -232,8 +232,8 @@ def point_body_contacts(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """:func:`point_body_distances` plus the closest body point of each (m, 2)."""
     px, py = points[:, 0], points[:, 1]
-    cx = np.clip(px, -back, front)
-    cy = np.clip(py, -half_width, half_width)
+    cx = np.minimum(np.maximum(px, -back), front)
+    cy = np.minimum(np.maximum(py, -half_width), half_width)
     dx, dy = cx - px, cy - py
     d = np.hypot(dx, dy)
     normal = np.empty_like(points)
@@ -273,39 +273,10 @@ def segment_body_distances(
     Returns:
         ``d`` (n,) [m] and ``normal`` (n, 2).
     """
-    n = segments.shape[0]
-    if n == 0:
+    if segments.shape[0] == 0:
         return np.empty(0), np.empty((0, 2))
     c = _SegmentCandidates(front, back, half_width, segments)
-    dist2 = c.vx * c.vx + c.vy * c.vy
-    best = np.argmin(dist2, axis=1)
-    rows = np.arange(n)
-    d = np.sqrt(dist2[rows, best])
-    nx, ny = c.vx[rows, best], c.vy[rows, best]
-    ax, ay, bx, by = segments[:, 0], segments[:, 1], segments[:, 2], segments[:, 3]
-    # separating axis test: x extent, y extent, corners on both sides of the segment's line
-    cross = c.ex[:, None] * c.rel_y - c.ey[:, None] * c.rel_x
-    touching = (
-        (np.minimum(ax, bx) <= front)
-        & (np.maximum(ax, bx) >= -back)
-        & (np.minimum(ay, by) <= half_width)
-        & (np.maximum(ay, by) >= -half_width)
-        & (cross.min(axis=1) <= 0.0)
-        & (cross.max(axis=1) >= 0.0)
-    )
-    d = np.where(touching, 0.0, d)
-    normal = np.empty((n, 2))
-    safe = np.where(d > 0.0, d, 1.0)
-    normal[:, 0] = nx / safe
-    normal[:, 1] = ny / safe
-    if touching.any():
-        # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
-        length = np.sqrt(c.length2[touching])
-        sx, sy = -c.ey[touching] / length, c.ex[touching] / length
-        side = np.where(-(ax[touching] * sx + ay[touching] * sy) >= 0.0, 1.0, -1.0)
-        normal[touching, 0] = side * sx
-        normal[touching, 1] = side * sy
-    return d, normal
+    return c.distances(front, back, half_width, segments)
 
 
 class _SegmentCandidates:
@@ -320,19 +291,78 @@ class _SegmentCandidates:
         self.ex, self.ey = bx - ax, by - ay
         self.vx = np.empty((n, 6))
         self.vy = np.empty((n, 6))
-        self.vx[:, 0] = np.clip(ax, -back, front) - ax
-        self.vy[:, 0] = np.clip(ay, -half_width, half_width) - ay
-        self.vx[:, 1] = np.clip(bx, -back, front) - bx
-        self.vy[:, 1] = np.clip(by, -half_width, half_width) - by
+        # (np.clip costs several µs of wrapper per call: this is the hot loop)
+        self.vx[:, 0] = np.minimum(np.maximum(ax, -back), front) - ax
+        self.vy[:, 0] = np.minimum(np.maximum(ay, -half_width), half_width) - ay
+        self.vx[:, 1] = np.minimum(np.maximum(bx, -back), front) - bx
+        self.vy[:, 1] = np.minimum(np.maximum(by, -half_width), half_width) - by
         self.cx = np.array([front, -back, -back, front])
         self.cy = np.array([half_width, half_width, -half_width, -half_width])
         self.rel_x = self.cx[None, :] - ax[:, None]      # (n, 4) corner − a
         self.rel_y = self.cy[None, :] - ay[:, None]
         self.length2 = self.ex * self.ex + self.ey * self.ey
         t = (self.rel_x * self.ex[:, None] + self.rel_y * self.ey[:, None]) / self.length2[:, None]
-        np.clip(t, 0.0, 1.0, out=t)
+        np.maximum(t, 0.0, out=t)
+        np.minimum(t, 1.0, out=t)
         self.vx[:, 2:] = self.rel_x - t * self.ex[:, None]
         self.vy[:, 2:] = self.rel_y - t * self.ey[:, None]
+        self.dist2 = self.vx * self.vx + self.vy * self.vy
+
+    def distances(
+        self, front: float, back: float, half_width: float, segments: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """(d, normal) of :func:`segment_body_distances`."""
+        n = segments.shape[0]
+        best = np.argmin(self.dist2, axis=1)
+        rows = np.arange(n)
+        d = np.sqrt(self.dist2[rows, best])
+        nx, ny = self.vx[rows, best], self.vy[rows, best]
+        ax, ay, bx, by = segments[:, 0], segments[:, 1], segments[:, 2], segments[:, 3]
+        # separating axis test: x extent, y extent, corners on both sides of the segment's line
+        cross = self.ex[:, None] * self.rel_y - self.ey[:, None] * self.rel_x
+        touching = (
+            (np.minimum(ax, bx) <= front)
+            & (np.maximum(ax, bx) >= -back)
+            & (np.minimum(ay, by) <= half_width)
+            & (np.maximum(ay, by) >= -half_width)
+            & (cross.min(axis=1) <= 0.0)
+            & (cross.max(axis=1) >= 0.0)
+        )
+        normal = np.empty((n, 2))
+        if not touching.any():
+            normal[:, 0] = nx / d
+            normal[:, 1] = ny / d
+            return d, normal
+        d = np.where(touching, 0.0, d)
+        safe = np.where(d > 0.0, d, 1.0)
+        normal[:, 0] = nx / safe
+        normal[:, 1] = ny / safe
+        # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
+        length = np.sqrt(self.length2[touching])
+        sx, sy = -self.ey[touching] / length, self.ex[touching] / length
+        side = np.where(-(ax[touching] * sx + ay[touching] * sy) >= 0.0, 1.0, -1.0)
+        normal[touching, 0] = side * sx
+        normal[touching, 1] = side * sy
+        return d, normal
+
+    def candidates(
+        self, segments: FloatArray, rows: NDArray[np.bool_]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(gaps, normals, body points) of :func:`segment_contact_candidates` for ``rows``."""
+        vx, vy = self.vx[rows], self.vy[rows]
+        k = vx.shape[0]
+        gaps = np.sqrt(self.dist2[rows])
+        safe = np.where(gaps > 0.0, gaps, np.inf)
+        normals = np.stack((vx / safe, vy / safe), axis=2)
+        body = np.empty((k, 6, 2))
+        seg = segments[rows]
+        body[:, 0, 0] = seg[:, 0] + vx[:, 0]
+        body[:, 0, 1] = seg[:, 1] + vy[:, 0]
+        body[:, 1, 0] = seg[:, 2] + vx[:, 1]
+        body[:, 1, 1] = seg[:, 3] + vy[:, 1]
+        body[:, 2:, 0] = self.cx[None, :]
+        body[:, 2:, 1] = self.cy[None, :]
+        return gaps.reshape(-1), normals.reshape(-1, 2), body.reshape(-1, 2)
 
 
 def segment_contact_candidates(
@@ -348,21 +378,23 @@ def segment_contact_candidates(
         ``gaps`` (6n,) [m], ``normals`` (6n, 2) obstacle → robot (zero when the gap is 0),
         ``body_points`` (6n, 2), robot frame.
     """
-    n = segments.shape[0]
-    if n == 0:
+    if segments.shape[0] == 0:
         return np.empty(0), np.empty((0, 2)), np.empty((0, 2))
     c = _SegmentCandidates(front, back, half_width, segments)
-    gaps = np.hypot(c.vx, c.vy)
-    safe = np.where(gaps > 0.0, gaps, np.inf)
-    normals = np.stack((c.vx / safe, c.vy / safe), axis=2)
-    body = np.empty((n, 6, 2))
-    body[:, 0, 0] = segments[:, 0] + c.vx[:, 0]
-    body[:, 0, 1] = segments[:, 1] + c.vy[:, 0]
-    body[:, 1, 0] = segments[:, 2] + c.vx[:, 1]
-    body[:, 1, 1] = segments[:, 3] + c.vy[:, 1]
-    body[:, 2:, 0] = c.cx[None, :]
-    body[:, 2:, 1] = c.cy[None, :]
-    return gaps.reshape(-1), normals.reshape(-1, 2), body.reshape(-1, 2)
+    return c.candidates(segments, np.ones(segments.shape[0], dtype=bool))
+
+
+def segment_geometry(
+    front: float, back: float, half_width: float, segments: FloatArray, horizon: float
+) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    """Distances and normals of every segment, and the contact candidates of those closer
+    than ``horizon``, from one pass over the vertex pairs (the Avoid cycle's hot loop)."""
+    if segments.shape[0] == 0:
+        empty = (np.empty(0), np.empty((0, 2)), np.empty((0, 2)))
+        return np.empty(0), np.empty((0, 2)), empty
+    c = _SegmentCandidates(front, back, half_width, segments)
+    d, normal = c.distances(front, back, half_width, segments)
+    return d, normal, c.candidates(segments, d < horizon)
 
 
 def body_distances(
@@ -394,4 +426,5 @@ __all__ = [
     "point_body_distances",
     "segment_body_distances",
     "segment_contact_candidates",
+    "segment_geometry",
 ]

@@ -11,7 +11,7 @@ braking distance and saturated; the potential-well monitor (eq. 1.23) ends the r
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Optional
 
 import numpy as np
@@ -24,8 +24,7 @@ from hilare_avoid.obstacles import (
     BodyBox,
     ObstacleSet,
     point_body_contacts,
-    segment_body_distances,
-    segment_contact_candidates,
+    segment_geometry,
 )
 from hilare_avoid.params import AvoidParams
 from hilare_avoid.well import PotentialWellDetector
@@ -93,11 +92,27 @@ class Repulsion:
     torque: float
     min_distance: float
     active: int
-    free_forward: float    # body translation to contact along +x [m]
-    free_backward: float   # along −x [m]
     contacts: FloatArray   # (k, 2) candidate contact body points within the stop horizon
     normals: FloatArray    # (k, 2) their unit normals obstacle → robot
     gaps: FloatArray       # (k,) their gaps [m]
+    segments: FloatArray = field(default_factory=lambda: np.empty((0, 4)))
+    points: FloatArray = field(default_factory=lambda: np.empty((0, 2)))
+    body: Optional[BodyBox] = None
+    band_margin: float = 0.0
+    _free: dict[bool, float] = field(default_factory=dict, repr=False)
+
+    def free_travel(self, forward: bool) -> float:
+        """Body translation to contact along ±x [m] (computed on demand, once per direction)."""
+        if forward not in self._free:
+            if self.body is None or (self.segments.shape[0] + self.points.shape[0]) == 0:
+                self._free[forward] = math.inf
+            else:
+                b = self.body
+                self._free[forward] = command.free_travel(
+                    b.front, b.back, b.half_width + self.band_margin, self.segments,
+                    self.points, forward,
+                )
+        return self._free[forward]
 
 
 class ForceField:
@@ -153,16 +168,13 @@ class ForceField:
         near_normals: list[FloatArray] = []
         near_gaps: list[FloatArray] = []
         if segs.shape[0]:
-            d, normal = segment_body_distances(body.front, body.back, body.half_width, segs)
+            d, normal, (gaps, normals, contacts) = segment_geometry(
+                body.front, body.back, body.half_width, segs, self.stop_horizon
+            )
             min_distance = float(d.min())
-            close = d < self.stop_horizon
-            if close.any():
-                gaps, normals, contacts = segment_contact_candidates(
-                    body.front, body.back, body.half_width, segs[close]
-                )
-                near_contacts.append(contacts)
-                near_normals.append(normals)
-                near_gaps.append(gaps)
+            near_contacts.append(contacts)
+            near_normals.append(normals)
+            near_gaps.append(gaps)
             d0 = np.where(obstacles.segment_known, d0_known, d0_unknown)
             near = d < d0
             if near.any():
@@ -190,19 +202,17 @@ class ForceField:
                 )
                 force += f_n @ normal[near]
                 active += int(near.sum())
-        free_fwd = free_bwd = math.inf
-        if p.braking_cap and len(obstacles):
-            band = body.half_width + p.braking_band_margin
-            free_fwd = command.free_travel(body.front, body.back, band, segs, pts, True)
-            free_bwd = command.free_travel(body.front, body.back, band, segs, pts, False)
-        if near_gaps:
+        if len(near_gaps) > 1:
             contacts = np.concatenate(near_contacts)
             normals = np.concatenate(near_normals)
             gaps = np.concatenate(near_gaps)
+        elif near_gaps:
+            contacts, normals, gaps = near_contacts[0], near_normals[0], near_gaps[0]
         else:
             contacts, normals, gaps = np.empty((0, 2)), np.empty((0, 2)), np.empty(0)
         return Repulsion(
-            force, torque, min_distance, active, free_fwd, free_bwd, contacts, normals, gaps
+            force, torque, min_distance, active, contacts, normals, gaps, segs, pts, body,
+            p.braking_band_margin,
         )
 
     def control_point(self, pose: Pose2D) -> FloatArray:
@@ -258,7 +268,7 @@ class ForceField:
         )
         box = command.reachable_box(v, w, dt, lim)
         v_safe, w_safe = command.safe_command(v_cmd, w_cmd, constraints, lim, box)
-        free = rep.free_forward if v_safe >= 0.0 else rep.free_backward
+        free = rep.free_travel(v_safe >= 0.0)
         v_cap = command.braking_speed_cap(free, lim.a_max, self.params.d_stop)
         v_out, w_out = command.saturated_command(v_safe, w_safe, v, w, dt, lim, v_cap)
         return v_out, w_out, v_cap
