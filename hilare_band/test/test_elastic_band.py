@@ -1,0 +1,193 @@
+"""Elastic band of chapter 5 (digest T5.1-T5.5, T5.8): contraction, repulsion, MDT, states."""
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Point, box
+
+from hilare_band.elastic_band import (
+    BandStatus,
+    ElasticBand,
+    ElasticBandParams,
+    InfeasibleBandError,
+)
+from hilare_band.obstacles import DiscShape, ObstacleSet, point_clearance
+
+ROBOT = DiscShape(0.4)  # the circular robot of §5.2 (digest §6 common set-up)
+
+
+def _room(width: float, height: float) -> ObstacleSet:
+    corners = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)]
+    return ObstacleSet.from_segments(corners, corners[1:] + corners[:1])
+
+
+ROOM = _room(20.0, 10.0)
+KNOWN = ROOM.merged(ObstacleSet.from_polygons([box(8, 3, 12, 7)]))
+PLANNER_PATH = [(1, 5), (3, 8.5), (17, 8.5), (19, 5)]
+
+
+def _t51_band(repulsion: float) -> ElasticBand:
+    params = ElasticBandParams(repulsion_gain=repulsion, max_spacing=0.4, contraction_gain=1.0)
+    return ElasticBand.from_path(PLANNER_PATH, ROBOT, KNOWN, params)
+
+
+def test_contraction_shortens_monotonically_and_keeps_the_ends() -> None:
+    band = _t51_band(repulsion=0.0)
+    start, goal = band.particles[0].copy(), band.particles[-1].copy()
+    lengths = [band.length()]
+    for _ in range(600):
+        lengths.append(band.update().length)
+    steps = np.diff(lengths)
+    assert lengths[-1] < lengths[0] - 0.8
+    assert np.all(steps[40:] <= 1e-9)  # monotone after the transient
+    assert np.array_equal(band.particles[0], start) and np.array_equal(band.particles[-1], goal)
+    # corners rounded: the sharpest turn got smaller
+    initial = ElasticBand.from_path(PLANNER_PATH, ROBOT, KNOWN, band.params)
+    assert band.max_curvature() < initial.max_curvature()
+
+
+def test_repulsion_raises_clearance_and_keeps_the_homotopy() -> None:
+    band = _t51_band(repulsion=1.0)
+    band.run(300)
+    contracted_only = _t51_band(repulsion=0.0)
+    contracted_only.run(300)
+    clear = ROBOT.clearance(band.configurations(), KNOWN).distance
+    clear_c = ROBOT.clearance(contracted_only.configurations(), KNOWN).distance
+    interior = slice(3, -3)  # the ends are fixed near the walls
+    assert clear[interior].min() > clear_c[interior].min()
+    # the band still passes above the box
+    above = band.particles[np.abs(band.particles[:, 0] - 10.0) < 0.5]
+    assert np.all(above[:, 1] > 7.0 + 0.4)
+
+
+def test_an_unknown_disc_deforms_the_band_without_collision() -> None:
+    band = _t51_band(repulsion=1.0)
+    band.run(200)
+    disc = Point(10.0, 8.2).buffer(0.5, quad_segs=16)
+    band.set_obstacles(KNOWN.merged(ObstacleSet.from_polygons([disc])))
+    assert band.status is BandStatus.DEFORMING
+    before = band.particles
+    report = band.run(300)
+    assert report.status is not BandStatus.BLOCKED
+    after = band.particles
+    # no particle ends inside the grown disc, the band stays connected
+    centre_dist = np.hypot(after[:, 0] - 10.0, after[:, 1] - 8.2)
+    assert centre_dist.min() > 0.5 + 0.4 - 1e-6
+    assert np.hypot(*np.diff(after, axis=0).T).max() <= band.params.max_spacing + 1e-9
+    assert report.colliding == ()
+    # the particles near it moved away (the band passes below, between disc and box)
+    near = after[np.abs(after[:, 0] - 10.0) < 0.3]
+    assert np.all(near[:, 1] < 8.2 - 0.9) or np.all(near[:, 1] > 8.2 + 0.9)
+    assert before.shape != after.shape or not np.allclose(before, after)
+
+
+def test_concatenated_path_is_optimised_into_one_band() -> None:
+    band = _t51_band(repulsion=1.0)
+    band.run(200)
+    band.extend([(19, 5), (19, 1)], goal_heading=-math.pi / 2)
+    assert band.status is BandStatus.OPTIMIZING
+    assert np.allclose(band.particles[-1], (19, 1))
+    length = band.length()
+    report = band.run(400)
+    assert report.length < length
+    assert report.particles <= band.params.max_particles
+    gaps = np.hypot(*np.diff(band.particles, axis=0).T)
+    assert gaps.max() <= band.params.max_spacing + 1e-9
+
+
+MDT = dict(
+    min_turning_radius=1.0, bending_gain=3.0, contraction_gain=1.0, max_spacing=0.5,
+    dt=0.02, max_force=2.0, damping=4.0,
+)
+
+
+def test_bending_torque_bounds_the_curvature_and_follows_the_start_heading() -> None:
+    def band_with(r_min: float) -> ElasticBand:
+        params = ElasticBandParams(**{**MDT, "min_turning_radius": r_min})
+        b = ElasticBand.from_path([(0, 0), (5, 5), (10, 0)], ROBOT, ObstacleSet.empty(),
+                                  params, start_heading=0.0, goal_heading=0.0)
+        b.run(5000)
+        return b
+
+    with_mdt = band_with(1.0)
+    without = band_with(0.0)
+
+    def start_angle(b: ElasticBand) -> float:
+        chord = b.particles[1] - b.particles[0]
+        return abs(math.atan2(chord[1], chord[0]) - b.start_heading)
+
+    assert with_mdt.max_curvature() <= 1.0 / 1.0 * 1.1  # T5.4: within 10 % of 1/R_min
+    assert start_angle(with_mdt) < 0.5 * start_angle(without)
+
+
+def test_obstacle_near_the_fixed_goal_breaks_the_curvature_bound_and_it_is_reported() -> None:
+    params = ElasticBandParams(**MDT)
+    band = ElasticBand.from_path([(0, 0), (5, 0), (10, 0)], ROBOT, ObstacleSet.empty(), params,
+                                 start_heading=0.0, goal_heading=0.0)
+    band.run(100)
+    assert band.curvature_violations().size == 0
+    # T5.5 (d), moved so that the goal itself stays free: repulsion beats the MDT
+    disc = ObstacleSet.from_polygons([Point(9.0, 0.2).buffer(0.5, quad_segs=16)])
+    band.set_obstacles(disc)
+    report = band.run(600)
+    assert report.colliding == ()
+    assert report.curvature_violations, "the violation must be reported"
+    assert max(report.curvature_violations) >= report.particles - 6  # near the goal
+
+
+def test_a_box_blocking_the_corridor_makes_the_band_blocked() -> None:
+    corridor = _room(15.0, 4.0)
+    params = ElasticBandParams(max_spacing=0.4, blocked_cycles=20)
+    band = ElasticBand.from_path([(1, 2), (14, 2)], ROBOT, corridor, params)
+    band.run(50)
+    wall = ObstacleSet.from_polygons([box(7.0, -0.5, 8.0, 4.5)])
+    band.set_obstacles(corridor.merged(wall))
+    report = band.run(2000)
+    assert report.status is BandStatus.BLOCKED
+    assert report.colliding
+    assert band.update().status is BandStatus.BLOCKED  # it stays so
+
+
+def test_heavy_goal_moves_only_when_an_obstacle_hits_it() -> None:
+    corridor = _room(15.0, 4.0)
+    params = ElasticBandParams(max_spacing=0.4, heavy_goal=True)
+    band = ElasticBand.from_path([(1, 2), (12, 2)], ROBOT, corridor, params)
+    band.run(200)
+    assert np.allclose(band.particles[-1], (12, 2), atol=1e-9)  # free: it stays
+    crate = ObstacleSet.from_polygons([box(12.2, 1.5, 13.0, 2.5)])
+    band.set_obstacles(corridor.merged(crate))
+    band.run(400)
+    goal = band.particles[-1]
+    assert goal[0] < 12.0 - 0.05  # pushed away from the crate
+    assert point_clearance(goal[None], crate).distance[0] > 0.4
+
+
+@pytest.mark.parametrize(
+    ("path", "match"),
+    [
+        ([(1.0, 1.0)], "at least 2"),
+        ([(1.0, 1.0), (1.0, 1.0), (1.0, 1.0)], "distinct"),
+        ([(1.0, 1.0), (math.nan, 2.0)], "finite"),
+        (np.zeros((3, 4)), "shape"),
+    ],
+)
+def test_bad_paths_are_refused(path: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        ElasticBand.from_path(path, ROBOT, KNOWN)  # type: ignore[arg-type]
+
+
+def test_path_through_an_obstacle_is_not_a_feasible_band() -> None:
+    with pytest.raises(InfeasibleBandError, match="collides") as info:
+        ElasticBand.from_path([(1, 5), (19, 5)], ROBOT, KNOWN)
+    assert info.value.status is BandStatus.NO_FEASIBLE_BAND
+    thin = ObstacleSet.from_segments([[5.0, 0.0]], [[5.0, 10.0]])
+    with pytest.raises(InfeasibleBandError):
+        ElasticBand.from_path([(1, 5), (9, 5)], DiscShape(0.0), thin)
+
+
+def test_period_above_the_annex_c_bound_is_refused() -> None:
+    with pytest.raises(ValueError, match="Annex C"):
+        ElasticBandParams(dt=0.6, damping=2.0, mass=1.0)
+    with pytest.raises(ValueError, match="min_spacing"):
+        ElasticBandParams(max_spacing=0.2, min_spacing=0.15)
