@@ -88,8 +88,9 @@ CONVEX_FREEZE_DISTANCE = 1.0
 WALL_END_MARGIN = 0.1
 """[m] a remembered wall end is dropped when the laser sees the wall go on this far past it."""
 
-END_SETTLE_DISTANCE = 0.2
-"""[m] within this of the End_Follow stop the slow final approach is not a local minimum."""
+END_SETTLE_DISTANCE = 0.05
+"""[m] at rest within this of the End_Follow stop counts as arrived (the final approach is
+asymptotic), farther as a local minimum."""
 
 
 class DwReference(enum.Enum):
@@ -292,6 +293,7 @@ class WallFollowAction(Action):
         super().__init__(request, robot, tunables)
         self.spec: WallFollow = request
         self.events: list[VertexEvent] = []
+        self._event_info: dict[str, InfoValue] = {}
         self._monitor = LocalMinimumMonitor(self.tunables.local_minimum)
         self._reset_state(Pose2D(), 0.0)
 
@@ -315,6 +317,7 @@ class WallFollowAction(Action):
 
     def _begin(self, pose: Pose2D, now: float) -> None:
         self.events = []
+        self._event_info = {}
         self._reset_state(pose, now)
         self._acquire_deadline = now + self.tunables.wall_follow.no_wall_time
         self._monitor.reset(now)
@@ -388,7 +391,7 @@ class WallFollowAction(Action):
         step = np.array([pose.x - self._last_pose.x, pose.y - self._last_pose.y])
         self._last_pose = pose
         percept = build_percept(observation, self.robot, self.tunables.perception)
-        self.info = {"wall": self._index + 1}
+        self.info = {"wall": self._index + 1, **self._event_info}
         if self._tracker is None and not self._acquire(percept, pose, now):
             self.integrator.damp(self.tunables.stop.damping, dt)
             return
@@ -418,11 +421,22 @@ class WallFollowAction(Action):
         if self._switch is not None:
             self._min_switch_speed = min(self._min_switch_speed, self.integrator.v)
             self.info["min_switch_speed"] = self._min_switch_speed
-        stuck = self._monitor.update(self.integrator.v, self.integrator.w, dt, now)
-        remaining = self.info.get("remaining")
-        converging = isinstance(remaining, float) and abs(remaining) < END_SETTLE_DISTANCE
-        if stuck and not converging:
-            self.finish(ActionStatus.LOCAL_MINIMUM, "held in a potential well")
+        if self._monitor.update(self.integrator.v, self.integrator.w, dt, now):
+            remaining = self.info.get("remaining")
+            if isinstance(remaining, float) and abs(remaining) <= END_SETTLE_DISTANCE:
+                self._arrive()  # the slow end of the final approach
+            else:
+                self.finish(ActionStatus.LOCAL_MINIMUM, "held in a potential well")
+
+    def _arrive(self) -> None:
+        """At the End_Follow stop: DONE, or WALL_LOST if the stop was a wall ending early."""
+        if self.info.get("wall_ends_early") is True:
+            wall = self.wall
+            self.finish(ActionStatus.WALL_LOST,
+                        f"wall {self._index + 1} ends at {self._progress:.2f} m, before "
+                        f"L1 = {wall.blind_length:.2f} m (gap wider than max_opening?)")
+        else:
+            self.finish(ActionStatus.DONE)
 
     def _acquire(self, percept: Percept, pose: Pose2D, now: float) -> bool:
         tracker = WallTracker(self.wall.side.sign, self.tunables.wall, self.spec.max_opening)
@@ -502,16 +516,12 @@ class WallFollowAction(Action):
             remaining = wall_end
         if remaining is not None:
             self.info["remaining"] = remaining
+            self.info["wall_ends_early"] = ends_early
             self.phase = "END"
             if abs(remaining) <= g.end_tolerance and abs(self.integrator.v) <= g.rest_speed:
-                if ends_early:
-                    self.finish(ActionStatus.WALL_LOST,
-                                f"wall {self._index + 1} ends at {self._progress:.2f} m, before "
-                                f"L1 = {wall.blind_length:.2f} m (gap wider than max_opening?)")
-                else:
-                    self.finish(ActionStatus.DONE)
+                self._arrive()
                 return None
-        else:
+        elif self.phase != "SWITCH_SIDE":
             self.phase = "FOLLOW" if self._switch is None else "SWITCH"
         window_end = wall.blind_length + wall.search_length
         needs_event = kind is not VertexType.NONE or (
@@ -637,10 +647,11 @@ class WallFollowAction(Action):
     def _set_event_info(self) -> None:
         event = self.events[-1]
         k = event.wall + 1
-        self.info[f"vertex{k}_abscissa"] = event.abscissa
-        self.info[f"vertex{k}_x"] = event.position[0]
-        self.info[f"vertex{k}_y"] = event.position[1]
-        self.info[f"vertex{k}_source"] = event.source
+        self._event_info[f"vertex{k}_abscissa"] = event.abscissa
+        self._event_info[f"vertex{k}_x"] = event.position[0]
+        self._event_info[f"vertex{k}_y"] = event.position[1]
+        self._event_info[f"vertex{k}_source"] = event.source
+        self.info.update(self._event_info)
 
     # -- wall switch ------------------------------------------------------------------------
 
@@ -796,14 +807,6 @@ class WallFollowAction(Action):
             self._vertex_odom = None
             self.phase = "FOLLOW"
         return term
-
-    @property
-    def event_info(self) -> dict[str, InfoValue]:
-        """The accepted vertex events, flattened (``vertex<k>_abscissa``...)."""
-        out: dict[str, InfoValue] = {}
-        for e in self.events:
-            out[f"vertex{e.wall + 1}_abscissa"] = e.abscissa
-        return out
 
 
 def gains_summary(g: WallFollowGains, control_point: float) -> dict[str, float]:
