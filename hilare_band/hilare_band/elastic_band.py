@@ -17,14 +17,15 @@ the goal (fixed, or "heavy", §5.3). Every interior particle feels
 
 The tangential part of the bending and obstacle forces is removed (Quinlan's constraint force,
 §5.2), so free particles do not slide along the band; a particle in collision keeps the whole
-push so that it can get out (our choice). Particles move by the damped law (5.4) (:mod:`hilare_band.dynamics`), all at once (a vectorised
-Jacobi step; the thesis moves them one at a time). A move that would put a free particle in
+push so that it can get out (our choice). Particles move by the damped law (5.4)
+(:mod:`hilare_band.dynamics`), all at once (a vectorised Jacobi step; the thesis moves them one
+at a time). A move that would put a free particle in
 collision, or make a chord cross an obstacle, is refused (digest §1.9 proposal). Particles are
 inserted where neighbours drift more than ``max_spacing`` apart and deleted where they bunch up
 (the bitmap rule "strictly less than 2 cells apart", §5.2, in metres).
 
 States (Fig. 5.2): INITIAL (a), OPTIMIZING (b, c), CONVERGED (f), DEFORMING (d: the obstacles
-changed), BLOCKED (particles stayed in collision for ``blocked_cycles`` updates, §5.3's jammed
+changed), BLOCKED (particles stuck in collision for ``blocked_cycles`` updates, §5.3's jammed
 band); creation fails with NO_FEASIBLE_BAND.
 """
 
