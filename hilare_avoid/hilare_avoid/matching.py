@@ -17,6 +17,8 @@ segmentations need not split the same echoes the same way).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -34,26 +36,29 @@ def segment_match_matrix(
     n, k = real.shape[0], virtual.shape[0]
     if n == 0 or k == 0:
         return np.zeros((n, k), dtype=bool)
-    s = (real[:, 2:] - real[:, :2])[:, None, :]                 # (n, 1, 2)
-    sv = (virtual[:, 2:] - virtual[:, :2])[None, :, :]          # (1, k, 2)
-    dot = (s * sv).sum(axis=2)                                   # (n, k)
+    # x and y kept apart: reductions over a last axis of 2 cost more than the arithmetic
+    sx = (real[:, 2] - real[:, 0])[:, None]                     # (n, 1)
+    sy = (real[:, 3] - real[:, 1])[:, None]
+    vx = (virtual[:, 2] - virtual[:, 0])[None, :]               # (1, k)
+    vy = (virtual[:, 3] - virtual[:, 1])[None, :]
+    dot = sx * vx + sy * vy                                      # (n, k)
     flip = dot < 0.0
     # reorient s_v: swap its ends where s · s_v < 0
-    start_v = np.where(flip[..., None], virtual[None, :, 2:], virtual[None, :, :2])
-    end_v = np.where(flip[..., None], virtual[None, :, :2], virtual[None, :, 2:])
-    sv_oriented = end_v - start_v                                # (n, k, 2)
-    d1 = start_v - real[:, None, :2]
-    d2 = end_v - real[:, None, 2:]
-    len_s = np.hypot(s[..., 0], s[..., 1])                       # (n, 1)
-    len_v = np.hypot(sv[..., 0], sv[..., 1])                     # (1, k)
-    area = 0.5 * np.abs(s[..., 0] * d1[..., 1] - s[..., 1] * d1[..., 0]) + 0.5 * np.abs(
-        sv_oriented[..., 0] * d2[..., 1] - sv_oriented[..., 1] * d2[..., 0]
-    )
+    start_x = np.where(flip, virtual[None, :, 2], virtual[None, :, 0])
+    start_y = np.where(flip, virtual[None, :, 3], virtual[None, :, 1])
+    end_x = np.where(flip, virtual[None, :, 0], virtual[None, :, 2])
+    end_y = np.where(flip, virtual[None, :, 1], virtual[None, :, 3])
+    d1x, d1y = start_x - real[:, 0:1], start_y - real[:, 1:2]
+    d2x, d2y = end_x - real[:, 2:3], end_y - real[:, 3:4]
+    len_s = np.sqrt(sx * sx + sy * sy)
+    len_v = np.sqrt(vx * vx + vy * vy)
+    ovx, ovy = end_x - start_x, end_y - start_y
+    area = 0.5 * np.abs(sx * d1y - sy * d1x) + 0.5 * np.abs(ovx * d2y - ovy * d2x)
     test_area = area <= eps_s * (len_v + len_s)
-    gap = np.hypot(d1[..., 0], d1[..., 1]) + np.hypot(d2[..., 0], d2[..., 1])
+    gap = np.sqrt(d1x * d1x + d1y * d1y) + np.sqrt(d2x * d2x + d2y * d2y)
     test_gap = gap <= len_v + len_s + 2.0 * eps_d
-    cos_angle = np.abs(dot) / np.maximum(len_s * len_v, 1e-300)
-    test_angle = np.arccos(np.clip(cos_angle, -1.0, 1.0)) <= eps_theta
+    # |angle| ≤ ε_θ  ⇔  |s·s_v| ≥ cos(ε_θ)|s||s_v|
+    test_angle = np.abs(dot) >= math.cos(eps_theta) * len_s * len_v
     return test_area & test_gap & test_angle
 
 
@@ -93,13 +98,13 @@ def points_near_segments(points: FloatArray, segments: FloatArray, tol: float) -
     m, k = points.shape[0], segments.shape[0]
     if m == 0 or k == 0:
         return np.zeros(m, dtype=bool)
-    a = segments[None, :, :2]
-    e = segments[None, :, 2:] - segments[None, :, :2]
-    rel = points[:, None, :] - a
-    length2 = np.maximum((e * e).sum(axis=2), 1e-300)
-    t = np.clip((rel * e).sum(axis=2) / length2, 0.0, 1.0)
-    diff = rel - t[..., None] * e
-    return np.asarray(((diff * diff).sum(axis=2) <= tol * tol).any(axis=1))
+    ax, ay = segments[None, :, 0], segments[None, :, 1]
+    ex, ey = segments[None, :, 2] - ax, segments[None, :, 3] - ay
+    rx, ry = points[:, 0:1] - ax, points[:, 1:2] - ay
+    length2 = np.maximum(ex * ex + ey * ey, 1e-300)
+    t = np.minimum(np.maximum((rx * ex + ry * ey) / length2, 0.0), 1.0)
+    dx, dy = rx - t * ex, ry - t * ey
+    return np.asarray((dx * dx + dy * dy <= tol * tol).any(axis=1))
 
 
 def classify(

@@ -318,21 +318,30 @@ class RtPtCam:
     # -- geometry on the window -------------------------------------------------------------
 
     def _track_distances(self, pose: Pose2D) -> tuple[float, float]:
-        """(position distance, N = |Δp| + w_θ|Δθ|) from the pose to the memorised window."""
+        """(position distance, N = |Δp| + w_θ|Δθ|) from the pose to the memorised window.
+
+        The search stops ``l_m + l_i + δ_m`` beyond the projection (bounded cycle time even
+        when the buffer has grown during a long avoidance; a trajectory looping back closer
+        than that beyond it is not considered).
+        """
+        p = self.params
         win = self.buffer.window
+        horizon = self._s_proj + p.l_m + p.l_i + p.delta_m
+        stop = int(np.searchsorted(win[:, 6], horizon, side="right")) + 1
+        win = win[:stop]
         xy = win[:, 1:3]
-        p = np.array([pose.x, pose.y])
         if len(win) == 1:
-            d = float(np.hypot(*(xy[0] - p)))
-            return d, d + self.params.track_heading_weight * abs(wrap_angle(pose.theta - win[0, 3]))
-        a, e = xy[:-1], xy[1:] - xy[:-1]
-        rel = p - a
-        length2 = (e * e).sum(axis=1)
-        t = np.clip((rel * e).sum(axis=1) / np.maximum(length2, 1e-300), 0.0, 1.0)
-        diff = rel - t[:, None] * e
-        dist = np.sqrt((diff * diff).sum(axis=1))
+            d = math.hypot(xy[0, 0] - pose.x, xy[0, 1] - pose.y)
+            return d, d + p.track_heading_weight * abs(wrap_angle(pose.theta - win[0, 3]))
+        ax, ay = xy[:-1, 0], xy[:-1, 1]
+        ex, ey = xy[1:, 0] - ax, xy[1:, 1] - ay
+        rx, ry = pose.x - ax, pose.y - ay
+        length2 = np.maximum(ex * ex + ey * ey, 1e-300)
+        t = np.minimum(np.maximum((rx * ex + ry * ey) / length2, 0.0), 1.0)
+        dx, dy = rx - t * ex, ry - t * ey
+        dist = np.sqrt(dx * dx + dy * dy)
         heading = np.abs(np.mod(pose.theta - win[:-1, 3] + math.pi, 2.0 * math.pi) - math.pi)
-        combined = dist + self.params.track_heading_weight * heading
+        combined = dist + p.track_heading_weight * heading
         return float(dist.min()), float(combined.min())
 
     def _start_index(self) -> int:
