@@ -67,10 +67,8 @@ BoolArray = NDArray[np.bool_]
 
 
 def _mod2pi(x: FloatArray) -> FloatArray:
-    """Angle in [-π, π] keeping the sign convention of the Reeds–Shepp formulas."""
-    v = np.fmod(x, TWO_PI)
-    v = np.where(v < -PI, v + TWO_PI, v)
-    return np.where(v > PI, v - TWO_PI, v)
+    """Angle in [-π, π] (the value of the Reeds–Shepp formulas' mod2pi up to the tie at ±π)."""
+    return np.asarray(x - TWO_PI * np.round(x / TWO_PI), dtype=np.float64)
 
 
 # -- the base formulas of [Reeds 90], for R = 1, each for a whole array -----------------------
@@ -185,80 +183,87 @@ class ReedsSheppPaths:
     radius: float
 
 
-def _candidates(
-    x: FloatArray, y: FloatArray, phi: FloatArray
-) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
-    """Lengths (N, C), word types (C,) and segment lengths (N, C, 5) of the 44 candidates."""
-    n = x.shape[0]
-    lengths: list[FloatArray] = []
-    words: list[int] = []
-    segs: list[FloatArray] = []
-    zero = np.zeros(n)
-    hp = np.full(n, HALF_PI)
-    xb = x * np.cos(phi) + y * np.sin(phi)
-    yb = x * np.sin(phi) - y * np.cos(phi)
-    transforms = (
-        ((x, y, phi), 1.0, False),
-        ((-x, y, -phi), -1.0, False),  # time flip
-        ((x, -y, -phi), 1.0, True),  # reflection
-        ((-x, -y, phi), -1.0, True),  # both
-    )
-    back_transforms = (
-        ((xb, yb, phi), 1.0, False),
-        ((-xb, yb, -phi), -1.0, False),
-        ((xb, -yb, -phi), 1.0, True),
-        ((-xb, -yb, phi), -1.0, True),
-    )
+_CANDIDATE_COUNT = 44
 
-    def add(ok: BoolArray, total: FloatArray, word: int, pieces: tuple[FloatArray, ...]) -> None:
+
+def _candidates(
+    x: FloatArray, y: FloatArray, phi: FloatArray, want_segments: bool = True
+) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
+    """Lengths (C, N), word types (C,) and segment lengths (C, N, 5) of the 44 candidates.
+
+    The time-flip, reflection and backward symmetries only change signs and swap coordinates,
+    so every base formula is evaluated once on the stacked transformed inputs (4N or 8N
+    values) rather than once per symmetry. ``want_segments=False`` skips the pieces.
+    """
+    n = x.shape[0]
+    cos_p, sin_p = np.cos(phi), np.sin(phi)
+    xb = x * cos_p + y * sin_p
+    yb = x * sin_p - y * cos_p
+    # forward transforms: identity, time flip, reflection, both; then the same backward
+    x4 = np.concatenate([x, -x, x, -x])
+    y4 = np.concatenate([y, y, -y, -y])
+    p4 = np.concatenate([phi, -phi, -phi, phi])
+    x8 = np.concatenate([x4, xb, -xb, xb, -xb])
+    y8 = np.concatenate([y4, yb, yb, -yb, -yb])
+    p8 = np.concatenate([p4, phi, -phi, -phi, phi])
+    flip = np.array([1.0, -1.0, 1.0, -1.0])[:, None]
+    refl = np.array([0, 0, 1, 1], dtype=np.int64)
+    quarter = flip * HALF_PI * np.ones((1, n))
+
+    lengths: list[FloatArray] = []
+    words: list[NDArray[np.int64]] = []
+    segs: list[FloatArray] = []
+
+    def rows(result: Formula, count: int) -> Formula:
+        ok, t, u, v = result
+        return ok.reshape(count, n), t.reshape(count, n), u.reshape(count, n), v.reshape(count, n)
+
+    def add(ok: BoolArray, total: FloatArray, word: NDArray[np.int64],
+            pieces: tuple[FloatArray, ...]) -> None:
         lengths.append(np.where(ok, total, np.inf))
         words.append(word)
-        stacked = np.stack(list(pieces) + [zero] * (5 - len(pieces)), axis=-1)
-        segs.append(stacked)
+        if want_segments:
+            block = np.zeros((*total.shape, 5))
+            for k, piece in enumerate(pieces):
+                block[..., k] = piece
+            segs.append(block)
 
     # CSC (8.1, 8.2)
     for formula, base in ((_lp_sp_lp, 14), (_lp_sp_rp, 12)):
-        for (xx, yy, pp), flip, refl in transforms:
-            ok, t, u, v = formula(xx, yy, pp)
-            total = np.abs(t) + np.abs(u) + np.abs(v)
-            add(ok, total, base + int(refl), (flip * t, flip * u, flip * v))
-    # CCC (8.3, 8.4), forward and backward
-    for (xx, yy, pp), flip, refl in transforms:
-        ok, t, u, v = _lp_rm_l(xx, yy, pp)
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v), int(refl), (flip * t, flip * u, flip * v))
-    for (xx, yy, pp), flip, refl in back_transforms:
-        ok, t, u, v = _lp_rm_l(xx, yy, pp)
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v), int(refl), (flip * v, flip * u, flip * t))
+        ok, t, u, v = rows(formula(x4, y4, p4), 4)
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v), base + refl,
+            (flip * t, flip * u, flip * v))
+    # CCC (8.3, 8.4), forward then backward
+    ok, t, u, v = rows(_lp_rm_l(x8, y8, p8), 8)
+    total = np.abs(t) + np.abs(u) + np.abs(v)
+    add(ok[:4], total[:4], refl, (flip * t[:4], flip * u[:4], flip * v[:4]))
+    add(ok[4:], total[4:], refl, (flip * v[4:], flip * u[4:], flip * t[4:]))
     # CCCC (8.7, 8.8)
-    for (xx, yy, pp), flip, refl in transforms:
-        ok, t, u, v = _lp_rup_lum_rm(xx, yy, pp)
-        total = np.abs(t) + 2.0 * np.abs(u) + np.abs(v)
-        add(ok, total, 2 + int(refl), (flip * t, flip * u, -flip * u, flip * v))
-    for (xx, yy, pp), flip, refl in transforms:
-        ok, t, u, v = _lp_rum_lum_rp(xx, yy, pp)
-        total = np.abs(t) + 2.0 * np.abs(u) + np.abs(v)
-        add(ok, total, 2 + int(refl), (flip * t, flip * u, flip * u, flip * v))
-    # CCSC (8.9, 8.10), forward and backward; a fixed quarter turn
-    for formula, base in ((_lp_rm_sm_lm, 4), (_lp_rm_sm_rm, 8)):
-        for (xx, yy, pp), flip, refl in transforms:
-            ok, t, u, v = formula(xx, yy, pp)
-            total = np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI
-            add(ok, total, base + int(refl), (flip * t, -flip * hp, flip * u, flip * v))
-    for formula, base in ((_lp_rm_sm_lm, 6), (_lp_rm_sm_rm, 10)):
-        for (xx, yy, pp), flip, refl in back_transforms:
-            ok, t, u, v = formula(xx, yy, pp)
-            total = np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI
-            add(ok, total, base + int(refl), (flip * v, flip * u, -flip * hp, flip * t))
-    # CCSCC (8.11): two fixed quarter turns
-    for (xx, yy, pp), flip, refl in transforms:
-        ok, t, u, v = _lp_rm_s_lm_rp(xx, yy, pp)
-        total = np.abs(t) + np.abs(u) + np.abs(v) + PI
-        add(ok, total, 16 + int(refl), (flip * t, -flip * hp, flip * u, -flip * hp, flip * v))
-    return (
-        np.stack(lengths, axis=-1),
-        np.array(words, dtype=np.int64),
-        np.stack(segs, axis=1),
-    )
+    ok, t, u, v = rows(_lp_rup_lum_rm(x4, y4, p4), 4)
+    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl,
+        (flip * t, flip * u, -flip * u, flip * v))
+    ok, t, u, v = rows(_lp_rum_lum_rp(x4, y4, p4), 4)
+    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl,
+        (flip * t, flip * u, flip * u, flip * v))
+    # CCSC (8.9, 8.10) with a fixed quarter turn, forward then backward
+    lsl = rows(_lp_rm_sm_lm(x8, y8, p8), 8)
+    lsr = rows(_lp_rm_sm_rm(x8, y8, p8), 8)
+    for result, base in ((lsl, 4), (lsr, 8)):
+        ok, t, u, v = (a[:4] for a in result)
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
+            (flip * t, -quarter, flip * u, flip * v))
+    for result, base in ((lsl, 6), (lsr, 10)):
+        ok, t, u, v = (a[4:] for a in result)
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
+            (flip * v, flip * u, -quarter, flip * t))
+    # CCSCC (8.11) with two fixed quarter turns
+    ok, t, u, v = rows(_lp_rm_s_lm_rp(x4, y4, p4), 4)
+    add(ok, np.abs(t) + np.abs(u) + np.abs(v) + PI, 16 + refl,
+        (flip * t, -quarter, flip * u, -quarter, flip * v))
+    all_lengths = np.concatenate(lengths, axis=0)
+    all_words = np.concatenate(words)
+    all_segs = np.concatenate(segs, axis=0) if want_segments else np.zeros((0, n, 5))
+    return all_lengths, all_words, all_segs
 
 
 def _relative(p: FloatArray, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -285,12 +290,12 @@ def shortest_paths(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths
     pa, qa = _pairs(p, q)
     x, y, phi = _relative(pa, qa)
     lengths, words, segs = _candidates(x / radius, y / radius, phi)
-    best = np.argmin(lengths, axis=1)
-    rows = np.arange(pa.shape[0])
+    best = np.argmin(lengths, axis=0)
+    cols = np.arange(pa.shape[0])
     return ReedsSheppPaths(
-        length=lengths[rows, best] * radius,
+        length=lengths[best, cols] * radius,
         word=words[best],
-        segments=segs[rows, best],
+        segments=segs[best, cols],
         radius=radius,
     )
 
@@ -301,8 +306,8 @@ def distance(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
         raise ValueError(f"turning radius must be > 0, got {radius!r}")
     pa, qa = _pairs(p, q)
     x, y, phi = _relative(pa, qa)
-    lengths, _, _ = _candidates(x / radius, y / radius, phi)
-    return np.asarray(lengths.min(axis=1) * radius, dtype=np.float64)
+    lengths, _, _ = _candidates(x / radius, y / radius, phi, want_segments=False)
+    return np.asarray(lengths.min(axis=0) * radius, dtype=np.float64)
 
 
 def _advance(
@@ -500,29 +505,33 @@ def segment_gradient(
     seg = e - s
     ee = np.sum(seg * seg, axis=1)
     lam0 = np.sum((x - s) * seg, axis=1) / np.where(ee > 0.0, ee, 1.0)
-    steps = np.array([step, step, step / 1.0]) * max(radius, 1.0)
-    values = np.zeros((3, 2, n))
+    h = step * max(radius, 1.0)
+    # the six perturbed configurations (±h on x, y, θ), stacked: (6n, 3)
+    shifts = np.zeros((6, 1, 3))
     for k in range(3):
-        for j, sign in enumerate((1.0, -1.0)):
-            cc = c.copy()
-            cc[:, k] += sign * steps[k]
-            ct, st = np.cos(cc[:, 2]), np.sin(cc[:, 2])
-            # the moving curve: circle about p + side·R·(−sin θ, cos θ), or an axis of p
-            centre = cc[:, :2] + (side * radius)[:, None] * np.stack([-st, ct], axis=1)
-            lam_a, lam_b = _line_circle(s, seg, centre, radius)
-            pick = np.where(np.abs(lam_a - lam0) <= np.abs(lam_b - lam0), lam_a, lam_b)
-            normal_x = np.stack([ct, st], axis=1)  # X = 0 is the line ⊥ heading
-            normal_y = np.stack([-st, ct], axis=1)  # Y = 0 is the line along the heading
-            normal = np.where((kind == KINK_AXIS_X)[:, None], normal_x, normal_y)
-            denom = np.sum(normal * seg, axis=1)
-            lam_axis = np.sum(normal * (cc[:, :2] - s), axis=1) / np.where(
-                np.abs(denom) > 1e-15, denom, 1.0
-            )
-            lam = np.where(kind == KINK_CIRCLE, pick, lam_axis)
-            lam = np.where(np.isfinite(lam), np.clip(lam, 0.0, 1.0), lam0)
-            pts = s + lam[:, None] * seg
-            dx, dy = pts[:, 0] - cc[:, 0], pts[:, 1] - cc[:, 1]
-            values[k, j] = point_distance_length(ct * dx + st * dy, -st * dx + ct * dy, radius)
+        shifts[2 * k, 0, k] = h
+        shifts[2 * k + 1, 0, k] = -h
+    cc = (c[None, :, :] + shifts).reshape(-1, 3)
+    s6, seg6, kind6 = np.tile(s, (6, 1)), np.tile(seg, (6, 1)), np.tile(kind, 6)
+    side6, lam06 = np.tile(side, 6), np.tile(lam0, 6)
+    ct, st = np.cos(cc[:, 2]), np.sin(cc[:, 2])
+    # the moving curve: circle about p + side·R·(−sin θ, cos θ), or an axis of p
+    centre = cc[:, :2] + (side6 * radius)[:, None] * np.stack([-st, ct], axis=1)
+    lam_a, lam_b = _line_circle(s6, seg6, centre, radius)
+    pick = np.where(np.abs(lam_a - lam06) <= np.abs(lam_b - lam06), lam_a, lam_b)
+    normal_x = np.stack([ct, st], axis=1)  # X = 0 is the line ⊥ heading
+    normal_y = np.stack([-st, ct], axis=1)  # Y = 0 is the line along the heading
+    normal = np.where((kind6 == KINK_AXIS_X)[:, None], normal_x, normal_y)
+    denom = np.sum(normal * seg6, axis=1)
+    lam_axis = np.sum(normal * (cc[:, :2] - s6), axis=1) / np.where(
+        np.abs(denom) > 1e-15, denom, 1.0
+    )
+    lam = np.where(kind6 == KINK_CIRCLE, pick, lam_axis)
+    lam = np.where(np.isfinite(lam), np.clip(lam, 0.0, 1.0), lam06)
+    pts = s6 + lam[:, None] * seg6
+    dx, dy = pts[:, 0] - cc[:, 0], pts[:, 1] - cc[:, 1]
+    values = point_distance_length(ct * dx + st * dy, -st * dx + ct * dy, radius).reshape(3, 2, n)
+    steps = np.full(3, h)
     grad[on] = ((values[:, 0] - values[:, 1]) / (2.0 * steps[:, None])).T
     return grad
 
