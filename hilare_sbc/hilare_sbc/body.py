@@ -11,7 +11,8 @@ segments given in the robot frame, plus the angular-sector ("task sector Ω", §
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,6 +37,7 @@ class RobotModel:
     footprint: FloatArray
     limits: KinematicLimits
     control_point: float
+    edges: FootprintEdges = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         fp = np.array(self.footprint, dtype=np.float64)
@@ -52,6 +54,7 @@ class RobotModel:
             )
         fp.setflags(write=False)
         object.__setattr__(self, "footprint", fp)
+        object.__setattr__(self, "edges", FootprintEdges.of(fp))
 
     @classmethod
     def from_profile(cls, profile: RobotProfile) -> RobotModel:
@@ -75,63 +78,119 @@ class RobotModel:
 # -- closest points ---------------------------------------------------------------------------
 
 
+@dataclass(frozen=True, eq=False)
+class FootprintEdges:
+    """The footprint's edges, precomputed once (every query of a step uses them).
+
+    Attributes:
+        vertices: (V, 2) polygon vertices.
+        starts: (V, 2) edge starts (the vertices).
+        deltas: (V, 2) edge vectors to the next vertex.
+        inv_length2: (V,) 1 / |edge|² (0 for a degenerate edge).
+    """
+
+    vertices: FloatArray
+    starts: FloatArray
+    deltas: FloatArray
+    inv_length2: FloatArray
+    radius: float
+    longest_edge: float
+
+    @classmethod
+    def of(cls, polygon: FloatArray) -> FootprintEdges:
+        """The edges of a (V, 2) polygon."""
+        vertices = np.asarray(polygon, dtype=np.float64)
+        deltas = np.roll(vertices, -1, axis=0) - vertices
+        radius = float(np.max(np.hypot(vertices[:, 0], vertices[:, 1])))
+        longest = float(np.max(np.hypot(deltas[:, 0], deltas[:, 1])))
+        return cls(vertices, vertices, deltas, _inverse_length2(deltas), radius, longest)
+
+
+Body = Union[FloatArray, FootprintEdges]
+
+
+def _edges(body: Body) -> FootprintEdges:
+    return body if isinstance(body, FootprintEdges) else FootprintEdges.of(body)
+
+
+def _closest(points: FloatArray, starts: FloatArray, deltas: FloatArray, inv_length2: FloatArray
+             ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Squared distances (N, M) and feet (x, y, each (N, M)) of points on segments."""
+    px, py = points[:, 0:1], points[:, 1:2]
+    sx, sy = starts[:, 0], starts[:, 1]
+    dx, dy = deltas[:, 0], deltas[:, 1]
+    t = ((px - sx) * dx + (py - sy) * dy) * inv_length2
+    np.clip(t, 0.0, 1.0, out=t)
+    fx = sx + t * dx
+    fy = sy + t * dy
+    ex, ey = px - fx, py - fy
+    return ex * ex + ey * ey, fx, fy
+
+
+def _inverse_length2(deltas: FloatArray) -> FloatArray:
+    # a zero-length segment gets a huge inverse: its foot parameter is then 0·huge = 0
+    length2 = deltas[:, 0] * deltas[:, 0] + deltas[:, 1] * deltas[:, 1]
+    return np.asarray(1.0 / np.maximum(length2, 1e-300))
+
+
 def closest_on_segments(
     points: FloatArray, starts: FloatArray, ends: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """For every point (N, 2) and segment (M, 2)+(M, 2): distance (N, M) and closest point
     (N, M, 2) on the segment."""
-    d = ends - starts  # (M, 2)
-    length2 = np.einsum("ij,ij->i", d, d)
-    rel = points[:, None, :] - starts[None, :, :]  # (N, M, 2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.einsum("nmk,mk->nm", rel, d) / length2[None, :]
-    t = np.clip(np.nan_to_num(t, nan=0.0), 0.0, 1.0)
-    foot = starts[None, :, :] + t[:, :, None] * d[None, :, :]
-    dist = np.hypot(points[:, None, 0] - foot[:, :, 0], points[:, None, 1] - foot[:, :, 1])
-    return dist, foot
+    deltas = ends - starts
+    d2, fx, fy = _closest(points, starts, deltas, _inverse_length2(deltas))
+    return np.sqrt(d2), np.stack([fx, fy], axis=-1)
 
 
-def points_in_polygon(points: FloatArray, polygon: FloatArray) -> BoolArray:
-    """Even-odd test of (N, 2) points against a (V, 2) polygon (boundary counts as inside
-    only by chance; callers handle distance 0 separately)."""
+def segment_distances(points: FloatArray, starts: FloatArray, ends: FloatArray) -> FloatArray:
+    """Distance (N, M) from every point (N, 2) to every segment (M, 2)+(M, 2)."""
+    deltas = ends - starts
+    d2, _, _ = _closest(points, starts, deltas, _inverse_length2(deltas))
+    return np.asarray(np.sqrt(d2))
+
+
+def points_in_polygon(points: FloatArray, polygon: Body) -> BoolArray:
+    """Even-odd test of (N, 2) points against a polygon (boundary counts as inside only by
+    chance; callers handle distance 0 separately)."""
+    edges = _edges(polygon)
     x, y = points[:, 0:1], points[:, 1:2]
-    x1, y1 = polygon[:, 0][None, :], polygon[:, 1][None, :]
-    x2, y2 = np.roll(polygon[:, 0], -1)[None, :], np.roll(polygon[:, 1], -1)[None, :]
-    straddle = (y1 > y) != (y2 > y)
+    x1, y1 = edges.starts[:, 0], edges.starts[:, 1]
+    dx, dy = edges.deltas[:, 0], edges.deltas[:, 1]
+    straddle = (y1 > y) != (y1 + dy > y)
     with np.errstate(invalid="ignore", divide="ignore"):
-        x_cross = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-    crossings = np.sum(straddle & (x < x_cross), axis=1)
+        x_cross = x1 + (y - y1) * dx / dy
+    crossings = np.count_nonzero(straddle & (x < x_cross), axis=1)
     return np.asarray(crossings % 2 == 1)
 
 
-def points_to_body(
-    points: FloatArray, footprint: FloatArray
-) -> tuple[FloatArray, FloatArray]:
+def points_to_body(points: FloatArray, footprint: Body) -> tuple[FloatArray, FloatArray]:
     """Distance (N,) from each point to the body and the closest body point (N, 2).
 
     A point inside the footprint has distance 0 and is its own closest point.
     """
     if points.shape[0] == 0:
         return np.zeros(0), np.zeros((0, 2))
-    dist, foot = closest_on_segments(points, footprint, np.roll(footprint, -1, axis=0))
-    k = np.argmin(dist, axis=1)
+    edges = _edges(footprint)
+    d2, fx, fy = _closest(points, edges.starts, edges.deltas, edges.inv_length2)
+    k = np.argmin(d2, axis=1)
     rows = np.arange(points.shape[0])
-    best = dist[rows, k]
-    body = foot[rows, k]
-    inside = points_in_polygon(points, footprint)
-    best = np.where(inside, 0.0, best)
-    body = np.where(inside[:, None], points, body)
+    best = np.sqrt(d2[rows, k])
+    body = np.column_stack((fx[rows, k], fy[rows, k]))
+    # only a point within the circumscribed circle can be inside
+    near = points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1] <= edges.radius ** 2
+    if np.any(near):
+        inside = np.zeros(points.shape[0], dtype=bool)
+        inside[near] = points_in_polygon(points[near], edges)
+        best = np.where(inside, 0.0, best)
+        body = np.where(inside[:, None], points, body)
     return best, body
 
 
-def _cross(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray) -> FloatArray:
-    return np.asarray(ax * by - ay * bx)
-
-
 def segments_to_body(
-    segments: FloatArray, footprint: FloatArray
+    segments: FloatArray, footprint: Body
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Closest pair between each segment (K, 2, 2) and the body polygon (V, 2).
+    """Closest pair between each segment (K, 2, 2) and the body polygon.
 
     Returns:
         ``(distance (K,), obstacle point (K, 2), body point (K, 2))``; a segment touching,
@@ -140,41 +199,49 @@ def segments_to_body(
     k_count = segments.shape[0]
     if k_count == 0:
         return np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
+    edges = _edges(footprint)
     a, b = segments[:, 0], segments[:, 1]
-    edge_a, edge_b = footprint, np.roll(footprint, -1, axis=0)
     # segment end points against the body edges
     ends = np.concatenate([a, b])  # (2K, 2)
-    d_end, foot_end = closest_on_segments(ends, edge_a, edge_b)  # (2K, V)
-    j = np.argmin(d_end, axis=1)
+    d2_end, fx, fy = _closest(ends, edges.starts, edges.deltas, edges.inv_length2)  # (2K, V)
+    j = np.argmin(d2_end, axis=1)
     rows = np.arange(2 * k_count)
-    d_end_best = d_end[rows, j].reshape(2, k_count)
-    body_end = foot_end[rows, j].reshape(2, k_count, 2)
+    d2_end_best = d2_end[rows, j].reshape(2, k_count)
+    body_end = np.column_stack((fx[rows, j], fy[rows, j])).reshape(2, k_count, 2)
     # body vertices against the segments
-    d_vert, foot_vert = closest_on_segments(footprint, a, b)  # (V, K)
-    i = np.argmin(d_vert, axis=0)
+    seg_d = b - a
+    d2_vert, gx, gy = _closest(edges.vertices, a, seg_d, _inverse_length2(seg_d))  # (V, K)
+    i = np.argmin(d2_vert, axis=0)
     cols = np.arange(k_count)
-    d_vert_best = d_vert[i, cols]
-    obs_vert = foot_vert[i, cols]
-    body_vert = footprint[i]
-    use_a = d_end_best[0] <= d_end_best[1]
-    d_e = np.where(use_a, d_end_best[0], d_end_best[1])
+    d2_vert_best = d2_vert[i, cols]
+    obs_vert = np.column_stack((gx[i, cols], gy[i, cols]))
+    body_vert = edges.vertices[i]
+    use_a = d2_end_best[0] <= d2_end_best[1]
+    d2_e = np.where(use_a, d2_end_best[0], d2_end_best[1])
     obs_e = np.where(use_a[:, None], a, b)
     body_e = np.where(use_a[:, None], body_end[0], body_end[1])
-    use_vert = d_vert_best < d_e
-    dist = np.where(use_vert, d_vert_best, d_e)
+    use_vert = d2_vert_best < d2_e
+    dist = np.sqrt(np.where(use_vert, d2_vert_best, d2_e))
     obstacle = np.where(use_vert[:, None], obs_vert, obs_e)
     body = np.where(use_vert[:, None], body_vert, body_e)
-    # crossing an edge, or lying inside: distance 0
-    r = (b - a)[:, None, :]
-    s = (edge_b - edge_a)[None, :, :]
-    qp = edge_a[None, :, :] - a[:, None, :]
-    denom = _cross(r[..., 0], r[..., 1], s[..., 0], s[..., 1])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = _cross(qp[..., 0], qp[..., 1], s[..., 0], s[..., 1]) / denom
-        u = _cross(qp[..., 0], qp[..., 1], r[..., 0], r[..., 1]) / denom
-    hits = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
-    crossing = np.any(hits, axis=1) | points_in_polygon(a, footprint)
-    dist = np.where(crossing, 0.0, dist)
+    # crossing an edge, or lying inside: distance 0. A segment crossing the outline passes
+    # within half an edge of a vertex, and one inside has its end in the circumscribed
+    # circle: only those few need the exact tests
+    a2 = a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1]
+    suspect = np.flatnonzero((dist <= edges.longest_edge) | (a2 <= edges.radius ** 2))
+    if suspect.size:
+        sa, sd = a[suspect], seg_d[suspect]
+        rx, ry = sd[:, 0:1], sd[:, 1:2]
+        sx, sy = edges.deltas[:, 0], edges.deltas[:, 1]
+        qx = edges.starts[:, 0] - sa[:, 0:1]
+        qy = edges.starts[:, 1] - sa[:, 1:2]
+        denom = rx * sy - ry * sx
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = (qx * sy - qy * sx) / denom
+            u = (qx * ry - qy * rx) / denom
+        hits = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
+        crossing = np.any(hits, axis=1) | points_in_polygon(sa, edges)
+        dist[suspect[crossing]] = 0.0
     return dist, obstacle, body
 
 
@@ -240,6 +307,8 @@ def wrap_half_pi(angle: float) -> float:
 
 
 __all__ = [
+    "Body",
+    "FootprintEdges",
     "RobotModel",
     "clip_segments_to_sector",
     "closest_on_segments",
@@ -247,6 +316,7 @@ __all__ = [
     "points_in_polygon",
     "points_to_body",
     "segment_directions",
+    "segment_distances",
     "segments_to_body",
     "wrap_half_pi",
 ]

@@ -160,7 +160,7 @@ class MoveToContactAction(Action):
             clipped, ok = clip_segments_to_sector(percept.segments, axis, half)
             ok &= percept.source == source
             if np.any(ok):
-                d, obstacle, body = segments_to_body(clipped[ok], self.robot.footprint)
+                d, obstacle, body = segments_to_body(clipped[ok], self.robot.edges)
                 k = int(np.argmin(d))
                 if best is None or d[k] < best[0]:
                     best = (float(d[k]), obstacle[k] - body[k])

@@ -21,6 +21,7 @@ digest §5 robot (radius 0.3 m, 0.4 m/s, 0.6 rad/s, 0.3 m/s², 0.8 rad/s²).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Optional, Union
@@ -211,6 +212,9 @@ class Harness:
         self._samples: dict[str, list[Any]] = {k: [] for k in (
             "t", "x", "y", "theta", "v", "w", "clearance", "index", "phase", "info")}
         self.last_output: Optional[PlanOutput] = None
+        self.last_observation: Optional[Observation] = None
+        self.last_step_duration = 0.0
+        """Wall-clock duration of the last :meth:`Plan.step` [s] (for benchmarks only)."""
 
     # -- sensors ----------------------------------------------------------------------------
 
@@ -279,7 +283,10 @@ class Harness:
         if self.time == 0.0 and self.plan.status is PlanStatus.IDLE:
             self.plan.start(self.odometry.pose, self.time)
         obs = self.observe()
+        started = time.perf_counter()
         out = self.plan.step(obs, dt, self.time)
+        self.last_step_duration = time.perf_counter() - started
+        self.last_observation = obs
         self.last_output = out
         new = kinematics.step(self.state, out.v, out.w, dt, self.profile.limits)
         if collides(self.profile, new.pose, self.world, self.time + dt):

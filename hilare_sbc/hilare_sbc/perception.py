@@ -34,6 +34,7 @@ from hilare_sbc.body import (
     in_sector,
     points_to_body,
     segment_directions,
+    segment_distances,
     segments_to_body,
 )
 from hilare_sbc.observation import Observation
@@ -61,6 +62,9 @@ class PerceptionParams:
         task_angle: a segment within this angle of a task line counts as collinear [rad].
         sonar_task_margin: ``task_margin`` for the sonar per-side segments, which sit on the
             nearest echo and so may be off the wall by a cone's width [m].
+        body_range: exact body distances are computed for obstacles within this of the
+            robot's circumscribed circle; farther ones get the lower bound "centre distance −
+            radius" [m] (keep it above the repulsion's d0).
     """
 
     use_laser: bool = True
@@ -70,9 +74,11 @@ class PerceptionParams:
     task_margin: float = 0.15
     task_angle: float = 0.35
     sonar_task_margin: float = 0.3
+    body_range: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("explained_margin", "task_margin", "task_angle", "sonar_task_margin"):
+        for name in ("explained_margin", "task_margin", "task_angle", "sonar_task_margin",
+                     "body_range"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"perception {name} must be >= 0, got {value!r}")
@@ -131,19 +137,58 @@ def build_percept(obs: Observation, robot: RobotModel, params: PerceptionParams)
     if params.use_sonar_echoes and obs.sonar is not None:
         echoes = obs.sonar.valid_points()
         if echoes.shape[0] and segments.shape[0]:
-            dist, _ = closest_on_segments(echoes, segments[:, 0], segments[:, 1])
+            dist = segment_distances(echoes, segments[:, 0], segments[:, 1])
             echoes = echoes[dist.min(axis=1) > params.explained_margin]
         pts_list.append(echoes)
         pts_src.append(np.full(echoes.shape[0], SONAR, dtype=np.int64))
     points = np.concatenate(pts_list) if pts_list else np.zeros((0, 2))
     pt_source = np.concatenate(pts_src) if pts_src else np.zeros(0, dtype=np.int64)
-    seg_d, seg_o, seg_b = segments_to_body(segments, robot.footprint)
-    pt_d, pt_b = points_to_body(points, robot.footprint)
+    seg_d, seg_o, seg_b = _segments_to_body_near(segments, robot, params.body_range)
+    pt_d, pt_b = _points_to_body_near(points, robot, params.body_range)
     return Percept(
         segments=segments, source=source, seg_distance=seg_d, seg_obstacle=seg_o,
         seg_body=seg_b, points=points, pt_source=pt_source, pt_distance=pt_d, pt_body=pt_b,
         sonar=obs.sonar is not None,
     )
+
+
+def _segments_to_body_near(segments: FloatArray, robot: RobotModel, body_range: float
+                           ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`segments_to_body` for the segments within ``body_range`` of the circumscribed
+    circle; the others get the lower bound "centre distance − radius" and the points on the
+    line to the centre (they are beyond every repulsion's reach)."""
+    k = segments.shape[0]
+    if k == 0:
+        return segments_to_body(segments, robot.edges)
+    centre, foot = closest_on_segments(np.zeros((1, 2)), segments[:, 0], segments[:, 1])
+    centre, foot = centre[0], foot[0]
+    near = centre <= robot.edges.radius + body_range
+    if np.all(near):
+        return segments_to_body(segments, robot.edges)
+    dist = centre - robot.edges.radius
+    obstacle = foot.copy()
+    body = foot * (robot.edges.radius / np.maximum(centre, 1e-12))[:, None]
+    if np.any(near):
+        d, o, b = segments_to_body(segments[near], robot.edges)
+        dist[near], obstacle[near], body[near] = d, o, b
+    return dist, obstacle, body
+
+
+def _points_to_body_near(points: FloatArray, robot: RobotModel, body_range: float
+                         ) -> tuple[FloatArray, FloatArray]:
+    """:func:`points_to_body` with the same far-obstacle shortcut."""
+    if points.shape[0] == 0:
+        return points_to_body(points, robot.edges)
+    centre = np.sqrt(points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1])
+    near = centre <= robot.edges.radius + body_range
+    if np.all(near):
+        return points_to_body(points, robot.edges)
+    dist = centre - robot.edges.radius
+    body = points * (robot.edges.radius / np.maximum(centre, 1e-12))[:, None]
+    if np.any(near):
+        d, b = points_to_body(points[near], robot.edges)
+        dist[near], body[near] = d, b
+    return dist, body
 
 
 # -- repulsion from the objects outside the task ----------------------------------------------
@@ -255,19 +300,21 @@ def task_object_masks(
     if not task_segments:
         return keep_seg, keep_pt
     task = np.asarray(task_segments, dtype=np.float64).reshape(-1, 2, 2)
-    if percept.points.shape[0]:
-        d, _ = closest_on_segments(percept.points, task[:, 0], task[:, 1])
-        keep_pt &= d.min(axis=1) > params.task_margin
-    if percept.segments.shape[0]:
-        ends = percept.segments.reshape(-1, 2)
-        d, _ = closest_on_segments(ends, task[:, 0], task[:, 1])  # (2K, T)
-        d = d.reshape(-1, 2, task.shape[0]).max(axis=1)  # (K, T): worse end
+    n_pts, n_seg = percept.points.shape[0], percept.segments.shape[0]
+    if n_pts + n_seg == 0:
+        return keep_seg, keep_pt
+    # one distance query for the points and the segment ends together
+    queries = np.concatenate([percept.points, percept.segments.reshape(-1, 2)])
+    d = segment_distances(queries, task[:, 0], task[:, 1])  # (P + 2K, T)
+    if n_pts:
+        keep_pt &= d[:n_pts].min(axis=1) > params.task_margin
+    if n_seg:
+        worse_end = np.maximum(d[n_pts::2], d[n_pts + 1::2])  # (K, T)
         u = segment_directions(percept.segments)
         tu = segment_directions(task)
-        cos = np.abs(u @ tu.T)
-        collinear = cos >= math.cos(params.task_angle)
+        collinear = np.abs(u @ tu.T) >= math.cos(params.task_angle)
         margin = np.where(percept.source == SONAR, params.sonar_task_margin, params.task_margin)
-        keep_seg &= ~np.any(collinear & (d <= margin[:, None]), axis=1)
+        keep_seg &= ~np.any(collinear & (worse_end <= margin[:, None]), axis=1)
     return keep_seg, keep_pt
 
 
@@ -466,47 +513,50 @@ class WallTracker:
         k_count = percept.segments.shape[0]
         if self.frozen:
             return WallView(pred, True, None, -1, np.zeros(k_count, dtype=bool))
-        matched = np.zeros(k_count, dtype=bool)
-        if k_count:
-            segs = percept.segments
-            u = segment_directions(segs)
-            cos = np.abs(u @ pred.direction)
-            off = np.abs((segs.reshape(-1, 2) - pred.point) @ pred.normal).reshape(-1, 2)
-            lengths = np.hypot(*(segs[:, 1] - segs[:, 0]).T)
-            matched = (
-                (cos >= math.cos(self.params.track_angle))
-                & (off.max(axis=1) <= self.params.track_offset)
-                & (lengths >= self.params.min_length)
-            )
-            if np.any(matched & (percept.source == LASER)):
-                matched &= percept.source == LASER
+        if k_count == 0:
+            return WallView(pred, False, None, -1, np.zeros(0, dtype=bool))
+        segs = percept.segments
+        delta = segs[:, 1] - segs[:, 0]
+        lengths = np.sqrt(delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1])
+        along = (delta @ pred.direction) / np.maximum(lengths, 1e-12)  # cos, signed
+        off = np.abs((segs.reshape(-1, 2) - pred.point) @ pred.normal).reshape(-1, 2)
+        matched = (
+            (np.abs(along) >= math.cos(self.params.track_angle))
+            & (off.max(axis=1) <= self.params.track_offset)
+            & (lengths >= self.params.min_length)
+        )
+        laser_source = percept.source == LASER
+        if np.any(matched & laser_source):
+            matched &= laser_source
         if not np.any(matched):
             return WallView(pred, False, None, -1, matched)
         idx = np.flatnonzero(matched)
-        segs = percept.segments[idx]
-        lengths = np.hypot(*(segs[:, 1] - segs[:, 0]).T)
-        dirs = np.array([_oriented(d, pred.direction) for d in segment_directions(segs)])
-        mean_dir = (lengths[:, None] * dirs).sum(axis=0)
-        mean_dir /= np.hypot(*mean_dir)
+        segs = segs[idx]
+        weights = lengths[idx]
+        # length-weighted mean direction, each piece oriented like the prediction
+        signed = delta[idx] * np.where(along[idx] >= 0.0, 1.0, -1.0)[:, None]
+        mx, my = float(signed[:, 0].sum()), float(signed[:, 1].sum())
+        norm = math.hypot(mx, my)
+        mx, my = mx / norm, my / norm
         mids = 0.5 * (segs[:, 0] + segs[:, 1])
-        normal = np.array([-mean_dir[1], mean_dir[0]])
-        offset = float((lengths * (mids @ normal)).sum() / lengths.sum())
-        measured = Line(offset * normal, mean_dir)
+        offset = float((weights * (mids[:, 0] * -my + mids[:, 1] * mx)).sum() / weights.sum())
         g = self.params.smoothing
-        blended_dir = (1.0 - g) * pred.direction + g * measured.direction
-        blended_dir /= np.hypot(*blended_dir)
-        bn = np.array([-blended_dir[1], blended_dir[0]])
-        pred_off = float(pred.point @ bn)
-        meas_off = float(measured.point @ bn)
-        line = Line(((1.0 - g) * pred_off + g * meas_off) * bn, blended_dir)
+        px, py = float(pred.direction[0]), float(pred.direction[1])
+        bx, by = (1.0 - g) * px + g * mx, (1.0 - g) * py + g * my
+        norm = math.hypot(bx, by)
+        bx, by = bx / norm, by / norm
+        pred_off = float(pred.point[0]) * -by + float(pred.point[1]) * bx
+        meas_off = offset * ((-my) * -by + mx * bx)  # the measured line's offset along bn
+        off_b = (1.0 - g) * pred_off + g * meas_off
+        line = Line(np.array([-by * off_b, bx * off_b]), np.array([bx, by]))
         self.line_odom = line.transformed(pose)
-        extent = self._extent(line, segs)[0]
-        laser = percept.source[idx] == LASER
+        laser = laser_source[idx]
         laser_extent: Optional[tuple[float, float]] = None
         laser_intervals: tuple[tuple[float, float], ...] = ()
         if np.any(laser):
             laser_extent, laser_intervals = self._extent(line, segs[laser])
-        main = int(idx[int(np.argmax(lengths))])
+        extent = laser_extent if np.all(laser) else self._extent(line, segs)[0]
+        main = int(idx[int(np.argmax(weights))])
         return WallView(line, True, extent, main, matched, laser_extent, laser_intervals)
 
     def _extent(self, line: Line, segs: FloatArray
