@@ -88,14 +88,14 @@ def main() -> int:
     counts: list[tuple[int, int, int]] = []
     statuses = []
     for k in range(args.runs):
-        d, p, c, status = one_run(k)
-        durations += d
-        phases += p
-        counts += c
+        run_durations, run_phases, run_counts, status = one_run(k)
+        durations += run_durations
+        phases += run_phases
+        counts += run_counts
         statuses.append(status)
     per_phase = {name: summarize([d for d, p in zip(durations, phases, strict=True) if p == name])
                  for name in sorted(set(phases))}
-    c = np.array(counts, dtype=float)
+    inputs = np.array(counts, dtype=float)
     overall = summarize(durations)
     report = {
         "benchmark": "sbc_wall_follow_step",
@@ -104,10 +104,10 @@ def main() -> int:
         "step": overall,
         "per_phase": per_phase,
         "inputs_per_step": {
-            "laser_segments_mean": float(c[:, 0].mean()),
-            "laser_segments_max": int(c[:, 0].max()),
-            "laser_points_mean": float(c[:, 1].mean()),
-            "sonar_valid_echoes_mean": float(c[:, 2].mean()),
+            "laser_segments_mean": float(inputs[:, 0].mean()),
+            "laser_segments_max": int(inputs[:, 0].max()),
+            "laser_points_mean": float(inputs[:, 1].mean()),
+            "sonar_valid_echoes_mean": float(inputs[:, 2].mean()),
             "sonars": 32,
         },
         "runs": args.runs,
