@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from typing import Any
 
 import numpy as np
 from bench_common import machine_info, summarize
@@ -34,7 +35,7 @@ from hilare_sbc.wall_follow import OneWall, Vertex, WallFollow
 D_W = 0.34
 TARGET_P99_MS = 1.0
 
-WORLD = [
+WORLD: list[dict[str, Any]] = [
     {"type": "polygon", "points": [[-2, -3.2], [4, -3.2], [4, 0], [-2, 0]]},
     {"type": "segment", "points": [[-2.0, 2.2], [8.0, 2.2]]},   # the far wall of the hall
     {"type": "segment", "points": [[7.0, -5.0], [7.0, 2.2]]},   # and its end
