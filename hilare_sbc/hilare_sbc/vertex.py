@@ -50,6 +50,10 @@ class VertexParams:
         corner_reach: a concave frontal segment must come within this of the corner [m].
         track_min_abscissa: a tracked vertex is re-estimated only while it is at least this
             far ahead of the robot centre [m] (closer, the laser sees too little of the wall).
+        min_incidence: a laser wall end seen under a smaller angle to the wall (from the
+            robot centre) is ignored [rad]: at 0.5° steps the beams then land farther apart than
+            the segmentation's range-jump bound, which cuts the wall (e.g. 0.64 m beside the
+            robot, ends beyond ≈ 3 m).
     """
 
     min_angle_change: float = 0.35
@@ -59,6 +63,7 @@ class VertexParams:
     sonar_min_behind: int = 2
     corner_reach: float = 0.5
     track_min_abscissa: float = 0.6
+    min_incidence: float = math.radians(12.0)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.min_angle_change < math.pi / 2.0:
@@ -66,7 +71,7 @@ class VertexParams:
                 f"vertex min_angle_change must be in (0, π/2), got {self.min_angle_change!r}"
             )
         for name in ("laser_max_range", "sonar_axis_tolerance", "sonar_match", "corner_reach",
-                     "track_min_abscissa"):
+                     "track_min_abscissa", "min_incidence"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f"vertex {name} must be > 0, got {value!r}")
@@ -87,8 +92,14 @@ def laser_convex_vertex(wall: WallView, params: VertexParams) -> Optional[FloatA
     hi = wall.laser_extent[1]
     if hi <= 0.0:
         return None
-    vertex = foot_of_origin(wall.line) + hi * wall.line.direction
+    foot = foot_of_origin(wall.line)
+    vertex = foot + hi * wall.line.direction
     if float(np.hypot(*vertex)) > params.laser_max_range:
+        return None
+    # at grazing incidence the beams hit the wall so far apart that the scan segmentation
+    # cuts the wall: an end seen under less than min_incidence is no evidence of a vertex
+    lateral = float(np.hypot(*foot))
+    if lateral < hi * math.tan(params.min_incidence):
         return None
     return np.asarray(vertex, dtype=np.float64)
 

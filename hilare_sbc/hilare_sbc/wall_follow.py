@@ -420,6 +420,7 @@ class WallFollowAction(Action):
         self.info["v"] = self.integrator.v
         if self._switch is not None:
             self._min_switch_speed = min(self._min_switch_speed, self.integrator.v)
+            self._event_info["min_switch_speed"] = self._min_switch_speed
             self.info["min_switch_speed"] = self._min_switch_speed
         if self._monitor.update(self.integrator.v, self.integrator.w, dt, now):
             remaining = self.info.get("remaining")
