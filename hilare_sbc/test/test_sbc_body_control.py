@@ -21,6 +21,8 @@ from hilare_sbc.control import (
     RotationCounter,
     braking_speed,
 )
+from hilare_sbc.tunables import WallFollowGains
+from hilare_sbc.wall_follow import gains_summary
 
 SQUARE = np.array([[0.3, 0.3], [-0.3, 0.3], [-0.3, -0.3], [0.3, -0.3]])
 LIMITS = KinematicLimits(0.4, 0.6, 0.3, 0.8)
@@ -144,3 +146,12 @@ def test_local_minimum_monitor_needs_a_full_window_of_no_progress() -> None:
     assert fired_at - 2.0 >= 0.7  # the moving part of the window had to slide out first
     with pytest.raises(ValueError, match="window"):
         LocalMinimumParams(window=0.0)
+
+
+def test_default_wall_follow_tuning_is_stable_and_keeps_the_wall_visible() -> None:
+    numbers = gains_summary(WallFollowGains(), control_point=0.3)
+    assert numbers["routh_margin"] > 0.0  # DERIVATIONS.md §5: (b + k_y) c > v k_y / l_c
+    assert numbers["approach_angle"] < WallFollowGains().max_approach_angle
+    unstable = gains_summary(WallFollowGains(k_ydot=0.01, k_thetadot=0.01, k_alpha=0.01,
+                                             k_y=50.0), control_point=0.3)
+    assert unstable["routh_margin"] < 0.0
