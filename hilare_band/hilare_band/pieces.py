@@ -284,6 +284,35 @@ def sample_path(pieces: Sequence[PathPiece], spacing: float) -> FloatArray:
     return np.concatenate(chunks)
 
 
+def advance_pieces(pieces: Sequence[PathPiece], length: float) -> list[PathPiece]:
+    """The pieces after the first ``length`` metres of travel are cut off (a turn counts as
+    one piece of zero length and is dropped only when the cut is past it).
+
+    Raises:
+        ValueError: negative ``length``.
+    """
+    if not (math.isfinite(length) and length >= 0.0):
+        raise ValueError(f"advance length must be finite and >= 0, got {length!r}")
+    out = list(pieces)
+    remaining = length
+    while out:
+        head = out[0]
+        extent = head.abs_length
+        if head.kind is PieceKind.TURN:
+            if remaining > 0.0 or head.is_empty:
+                out.pop(0)
+                continue
+            break
+        if remaining >= extent - LENGTH_TOLERANCE:
+            remaining -= extent
+            out.pop(0)
+            continue
+        if remaining > 0.0:
+            out[0] = head.split(remaining)[1]
+        break
+    return out
+
+
 def cumulative_lengths(pieces: Sequence[PathPiece]) -> FloatArray:
     """Unsigned travelled length at the start of each piece and at the end (len + 1,)."""
     return np.concatenate([[0.0], np.cumsum([p.abs_length for p in pieces])])
@@ -293,6 +322,7 @@ __all__ = [
     "LENGTH_TOLERANCE",
     "PathPiece",
     "PieceKind",
+    "advance_pieces",
     "as_configuration",
     "as_configurations",
     "configurations_along",

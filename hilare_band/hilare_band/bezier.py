@@ -1,0 +1,307 @@
+"""Bézier curves and the approximation of elementary pieces (thesis §7.1, eqs. 7.1-7.16).
+
+A Bézier curve of order n+1 with control points ``p_0..p_n`` on t ∈ [0, 1] is
+``BP[p](t) = Σ C(n, i) (1 − t)^{n−i} t^i p_i`` (Def. 7.1.1 with [t_i, t_f] = [0, 1]; another
+interval is a time reparameterisation, :mod:`hilare_band.timing`). Properties used here:
+
+* the curve lies in the convex hull of its control points (7.1) and joins p_0 to p_n (7.2);
+* its k-th derivative is the Bézier curve of ``n!/(n−k)! Δ^k p`` (7.3-7.4), so
+  ``|BP'| <= n max|Δp_i|`` bounds the speed;
+* de Casteljau's construction splits it at any t (7.5-7.6);
+* end curvature ``κ(0) = ((n−1)/n) |Δp_0 × Δ²p_0| / |Δp_0|³`` (7.10-7.11, general n).
+
+Arcs of the band's path are approximated with zero end curvature so that they join segments
+(and each other) with continuous curvature [Segovia 91]:
+
+* 4 control points (7.8-7.12): the inner points on the end tangents at ``α = β = R tan(θ/2)``,
+  i.e. both at the tangents' intersection; the curvature overshoots by 2.7-3.8× (Fig. 7.4);
+* 6 control points (7.13-7.16) with φ = ψ = 0 (zero end curvature): p_1, p_2 on the start
+  tangent at α and α + γ, p_4, p_3 on the end tangent; α and γ from the digest §3.4 table that
+  keeps κ ≤ (5/4)κ_arc (the thesis's working bound; its own values are not given).
+
+Segments are exact 2-point curves. Arcs wider than ``max_arc_angle`` are split into equal
+sub-arcs (zero curvature at the internal joints: our choice; the 4-point form needs θ < π).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from hilare.models.geometry import FloatArray
+from hilare_band.pieces import PathPiece, PieceKind
+
+SIX_POINT_TABLE = np.array(
+    [
+        # θ [rad], α/tan(θ/2), γ/tan(θ/2)  (digest §3.4, κ ≤ 1.25 κ_arc with the gentlest ramp)
+        [math.pi / 6, 0.416, 0.299],
+        [math.pi / 4, 0.409, 0.294],
+        [math.pi / 3, 0.399, 0.286],
+        [math.pi / 2, 0.367, 0.262],
+        [2 * math.pi / 3, 0.311, 0.227],
+        [3 * math.pi / 4, 0.266, 0.204],
+        [5 * math.pi / 6, 0.205, 0.169],
+    ]
+)
+"""Six-point arc tuning (φ = ψ = 0): per arc angle, α and γ in units of R·tan(θ/2)."""
+
+CURVATURE_BOUND_6PT = 1.25
+"""The 6-point working bound κ_max ≤ (5/4)·κ_arc (§7.1.3)."""
+
+
+class Approximation(enum.Enum):
+    """Which arc approximation to use (Figs. 7.5 a and b)."""
+
+    FOUR_POINTS = "4pt"
+    SIX_POINTS = "6pt"
+
+
+@lru_cache(maxsize=16)
+def _binomials(n: int) -> FloatArray:
+    return np.array([math.comb(n, i) for i in range(n + 1)], dtype=np.float64)
+
+
+def bernstein(n: int, t: ArrayLike) -> FloatArray:
+    """Bernstein basis (K, n+1) of degree n at parameters t (K,) in [0, 1]."""
+    tt = np.asarray(t, dtype=np.float64).reshape(-1, 1)
+    i = np.arange(n + 1)
+    return np.asarray(_binomials(n) * tt**i * (1.0 - tt) ** (n - i), dtype=np.float64)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.asarray(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class BezierCurve:
+    """A planar Bézier curve on t ∈ [0, 1].
+
+    Attributes:
+        points: (n+1, 2) control points, n >= 1.
+    """
+
+    points: FloatArray
+
+    def __post_init__(self) -> None:
+        pts = np.array(self.points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+            raise ValueError(f"a Bézier curve needs (n+1 >= 2, 2) control points, got {pts.shape}")
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("Bézier control points must be finite")
+        pts.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+
+    @property
+    def degree(self) -> int:
+        """n (the curve has n+1 control points)."""
+        return int(self.points.shape[0] - 1)
+
+    def hodograph(self, order: int = 1) -> FloatArray:
+        """Control points of the ``order``-th derivative: ``n!/(n−k)! Δ^k p`` (7.3-7.4)."""
+        pts = self.points
+        n = self.degree
+        if order > n:
+            return np.zeros((1, 2))
+        scale = math.factorial(n) / math.factorial(n - order)
+        return np.asarray(scale * np.diff(pts, n=order, axis=0), dtype=np.float64)
+
+    def point(self, t: ArrayLike) -> FloatArray:
+        """Points (K, 2) at parameters t (K,)."""
+        return np.asarray(bernstein(self.degree, t) @ self.points, dtype=np.float64)
+
+    def derivative(self, t: ArrayLike, order: int = 1) -> FloatArray:
+        """The ``order``-th derivative (K, 2) with respect to t."""
+        h = self.hodograph(order)
+        if h.shape[0] == 1:
+            return np.repeat(h, np.asarray(t, dtype=np.float64).reshape(-1).shape[0], axis=0)
+        return np.asarray(bernstein(h.shape[0] - 1, t) @ h, dtype=np.float64)
+
+    def curvature(self, t: ArrayLike) -> FloatArray:
+        """Signed curvature (K,) ``(B' × B'')/|B'|³`` (positive: turning left)."""
+        d1 = self.derivative(t, 1)
+        d2 = self.derivative(t, 2)
+        speed = np.linalg.norm(d1, axis=1)
+        return np.asarray(_cross(d1, d2) / np.maximum(speed, 1e-12) ** 3, dtype=np.float64)
+
+    def end_curvatures(self) -> tuple[float, float]:
+        """Curvatures at t = 0 and t = 1 from the control points (7.10-7.11)."""
+        n = self.degree
+        if n < 2:
+            return 0.0, 0.0
+        p = self.points
+        d0, d1 = p[1] - p[0], p[2] - p[1]
+        e0, e1 = p[-1] - p[-2], p[-2] - p[-3]
+        k0 = (n - 1) / n * float(_cross(d0, d1)) / max(float(np.linalg.norm(d0)), 1e-12) ** 3
+        k1 = (n - 1) / n * float(_cross(e1, e0)) / max(float(np.linalg.norm(e0)), 1e-12) ** 3
+        return k0, k1
+
+    def speed_bound(self) -> float:
+        """``n max|Δp_i|``: bound of |B'(t)| from the hull of the hodograph (§7.2)."""
+        return float(np.max(np.linalg.norm(self.hodograph(1), axis=1)))
+
+    def split(self, t: float) -> tuple[BezierCurve, BezierCurve]:
+        """The two halves at ``t`` by de Casteljau (7.5-7.6), each on [0, 1].
+
+        Raises:
+            ValueError: ``t`` outside [0, 1].
+        """
+        if not 0.0 <= t <= 1.0:
+            raise ValueError(f"split parameter must be in [0, 1], got {t!r}")
+        levels = [self.points]
+        while levels[-1].shape[0] > 1:
+            prev = levels[-1]
+            levels.append((1.0 - t) * prev[:-1] + t * prev[1:])
+        left = np.array([lvl[0] for lvl in levels])
+        right = np.array([lvl[-1] for lvl in reversed(levels)])
+        return BezierCurve(left), BezierCurve(right)
+
+    def sample(self, count: int = 201) -> tuple[FloatArray, FloatArray]:
+        """Parameters (count,) and points (count, 2)."""
+        t = np.linspace(0.0, 1.0, count)
+        return t, self.point(t)
+
+    def length(self, count: int = 401) -> float:
+        """Arc length [m] (trapezoidal rule on |B'|)."""
+        t = np.linspace(0.0, 1.0, count)
+        speed = np.linalg.norm(self.derivative(t), axis=1)
+        return float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))
+
+    def max_abs_curvature(self, count: int = 401) -> float:
+        """Largest |κ| over the curve (sampled)."""
+        if self.degree < 2:
+            return 0.0
+        return float(np.max(np.abs(self.curvature(np.linspace(0.0, 1.0, count)))))
+
+
+def six_point_parameters(theta: float) -> tuple[float, float]:
+    """α/tan(θ/2) and γ/tan(θ/2) for a 6-point arc of angle θ (table, linear in θ)."""
+    table = SIX_POINT_TABLE
+    return (
+        float(np.interp(theta, table[:, 0], table[:, 1])),
+        float(np.interp(theta, table[:, 0], table[:, 2])),
+    )
+
+
+def arc_curve(
+    start: ArrayLike, end: ArrayLike, tangent_start: ArrayLike, tangent_end: ArrayLike,
+    radius: float, angle: float, approximation: Approximation,
+) -> BezierCurve:
+    """Bézier approximation of a circular arc given its ends and unit geometric tangents.
+
+    ``angle`` is the swept angle |θ| ∈ (0, π); the inner control points lie on the end
+    tangents (7.9, 7.14 with φ = ψ = 0), so both end curvatures are zero.
+    """
+    if not 0.0 < angle < math.pi:
+        raise ValueError(f"an arc to approximate must sweep (0, π) rad, got {angle!r}")
+    p0 = np.asarray(start, dtype=np.float64)
+    p_end = np.asarray(end, dtype=np.float64)
+    t0 = np.asarray(tangent_start, dtype=np.float64)
+    t1 = np.asarray(tangent_end, dtype=np.float64)
+    half = radius * math.tan(0.5 * angle)
+    if approximation is Approximation.FOUR_POINTS:
+        # α = β = R tan(θ/2): p_1 = p_2 at the tangents' intersection (7.12 with κ_i = κ_f = 0)
+        return BezierCurve(np.array([p0, p0 + half * t0, p_end - half * t1, p_end]))
+    a_ratio, g_ratio = six_point_parameters(angle)
+    a, g = a_ratio * half, g_ratio * half
+    return BezierCurve(
+        np.array([p0, p0 + a * t0, p0 + (a + g) * t0, p_end - (a + g) * t1, p_end - a * t1,
+                  p_end])
+    )
+
+
+@dataclass(frozen=True)
+class CurvePiece:
+    """A Bézier curve to execute and the sense of motion along it.
+
+    Attributes:
+        curve: the geometric curve, oriented along the motion of the reference point.
+        direction: +1 forward, −1 backward (the robot heading is the tangent, or its reverse).
+        source: the elementary piece it approximates.
+    """
+
+    curve: BezierCurve
+    direction: int
+    source: PathPiece
+
+    def heading(self, t: ArrayLike) -> FloatArray:
+        """Robot heading (K,) along the curve."""
+        d = self.curve.derivative(t)
+        h = np.arctan2(d[:, 1], d[:, 0])
+        if self.direction < 0:
+            h = h + math.pi
+        return np.asarray(np.mod(h + math.pi, 2 * math.pi) - math.pi, dtype=np.float64)
+
+
+def approximate_piece(
+    piece: PathPiece,
+    approximation: Approximation = Approximation.SIX_POINTS,
+    max_arc_angle: float = math.pi / 2,
+) -> list[CurvePiece]:
+    """Bézier curves for one elementary piece (Fig. 7.5): a segment is a 2-point curve, an arc
+    one 4- or 6-point curve per sub-arc of at most ``max_arc_angle``.
+
+    Raises:
+        ValueError: a turn on the spot (no curve of the reference point) or a bad angle.
+    """
+    if not 0.0 < max_arc_angle < math.pi:
+        raise ValueError(f"max_arc_angle must be in (0, π), got {max_arc_angle!r}")
+    if piece.kind is PieceKind.TURN:
+        raise ValueError("a turn on the spot has no Bézier curve; time it as a rotation")
+    direction = piece.direction
+    if piece.kind is PieceKind.STRAIGHT:
+        p0, p1 = piece.start[:2], piece.end[:2]
+        return [CurvePiece(BezierCurve(np.array([p0, p1])), direction, piece)]
+    sweep = abs(piece.heading_change)
+    count = max(1, math.ceil(sweep / max_arc_angle - 1e-9))
+    out: list[CurvePiece] = []
+    current = piece
+    step = piece.abs_length / count
+    for k in range(count):
+        part = current
+        if k < count - 1:
+            part, current = current.split(step)
+        a, b = part.start, part.end
+        t0 = direction * np.array([math.cos(a[2]), math.sin(a[2])])
+        t1 = direction * np.array([math.cos(b[2]), math.sin(b[2])])
+        curve = arc_curve(a[:2], b[:2], t0, t1, part.radius, abs(part.heading_change),
+                          approximation)
+        out.append(CurvePiece(curve, direction, part))
+    return out
+
+
+def radial_error(curve: BezierCurve, centre: ArrayLike, radius: float,
+                 count: int = 401) -> float:
+    """Largest |distance to ``centre`` − radius| along the curve [m] (approximation error)."""
+    _, pts = curve.sample(count)
+    c = np.asarray(centre, dtype=np.float64)
+    return float(np.max(np.abs(np.hypot(*(pts - c).T) - radius)))
+
+
+def arc_centre(piece: PathPiece) -> FloatArray:
+    """Turning centre of an arc piece."""
+    if piece.kind not in (PieceKind.LEFT, PieceKind.RIGHT):
+        raise ValueError(f"{piece.kind} has no centre")
+    x, y, th = piece.start
+    side = 1.0 if piece.kind is PieceKind.LEFT else -1.0
+    r = piece.radius
+    return np.array([x - side * r * math.sin(th), y + side * r * math.cos(th)])
+
+
+__all__ = [
+    "CURVATURE_BOUND_6PT",
+    "SIX_POINT_TABLE",
+    "Approximation",
+    "BezierCurve",
+    "CurvePiece",
+    "approximate_piece",
+    "arc_centre",
+    "arc_curve",
+    "bernstein",
+    "radial_error",
+    "six_point_parameters",
+]
