@@ -8,7 +8,8 @@ dozen segments and the repulsion has obstacles to work on. The closed-loop harne
 the 32-sonar ring (seeded noise), the US per-side segments, the 361-beam laser segmented every
 100 ms; only :meth:`hilare_sbc.plan.Plan.step` (perception, tracking, vertex detection,
 potentials, integration) is timed, with ``time.perf_counter`` around each call, after a
-warm-up run. Prints JSON: p50/p99/mean/min/max in ms over all steps and per phase, the mean
+warm-up run. Prints JSON: p50/p99/mean/min/max in ms over all steps and per phase, p50/p99 of
+each run (the machine's load varies between runs; a run's p99 shows the step's own tail), the mean
 counts of laser segments, laser points and valid sonar echoes per step, machine info.
 Target: p99 ≤ 1 ms per step.
 
@@ -88,8 +89,11 @@ def main() -> int:
     phases: list[str] = []
     counts: list[tuple[int, int, int]] = []
     statuses = []
+    per_run = []
     for k in range(args.runs):
         run_durations, run_phases, run_counts, status = one_run(k)
+        run_stats = summarize(run_durations)
+        per_run.append({"p50_ms": run_stats["p50_ms"], "p99_ms": run_stats["p99_ms"]})
         durations += run_durations
         phases += run_phases
         counts += run_counts
@@ -112,6 +116,7 @@ def main() -> int:
             "sonars": 32,
         },
         "runs": args.runs,
+        "per_run": per_run,
         "final_replies": statuses,
         "target_p99_ms": TARGET_P99_MS,
         "meets_target": bool(overall["p99_ms"] is not None
