@@ -87,6 +87,9 @@ class BubbleBandParams:
         convergence_speed: CONVERGED when the band length changes slower than this over
             the last updates, with no insertion or deletion [m/s].
         cut_loops: the upper level allows cutting detected loops.
+        heading_gain: K_h of an extra potential ``(K_h/2)(ρ·Δθ)²`` aligning each centre with
+            the band's tangent (our addition, 0 = off: d_cc is nearly flat in heading along a
+            straight band, which leaves S-shaped paths with short arcs between centres).
         max_bubbles: never more bubbles than this.
         enforce_stability: refuse a period above the Annex C.2 time constant μ/k_ṗ.
     """
@@ -107,6 +110,7 @@ class BubbleBandParams:
     blocked_cycles: int = 10
     convergence_speed: float = 1e-3
     cut_loops: bool = False
+    heading_gain: float = 0.0
     max_bubbles: int = 400
     enforce_stability: bool = True
 
@@ -117,7 +121,7 @@ class BubbleBandParams:
             if not (value > 0.0 and math.isfinite(value)):
                 raise ValueError(f"{name} must be finite and > 0, got {value!r}")
         for name in ("forward_gain", "backward_gain", "contraction_gain", "repulsion_gain",
-                     "barrier_gain", "connection_margin"):
+                     "barrier_gain", "connection_margin", "heading_gain"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
@@ -130,7 +134,7 @@ class BubbleBandParams:
             raise ValueError("blocked_cycles must be >= 1 and max_bubbles >= 2")
         if self.enforce_stability:
             stiffness = (self.forward_gain + self.backward_gain + self.contraction_gain
-                         + self.repulsion_gain)
+                         + self.repulsion_gain + self.heading_gain)
             bounds = step_bounds(self.mass, self.damping, stiffness)
             if self.dt > bounds.time_constant + 1e-12 or self.dt >= bounds.stable:
                 raise ValueError(
@@ -423,13 +427,31 @@ class BubbleBand:
         if self.status is not BubbleBandStatus.BLOCKED:
             self.status = BubbleBandStatus.DEFORMING
 
-    def advance_start(self, length: float) -> FloatArray:
+    def set_start(self, config: ArrayLike) -> None:
+        """The robot is at ``config``: the first bubble moves there (immovable).
+
+        Raises:
+            ValueError: a malformed configuration.
+        """
+        c = np.asarray(config, dtype=np.float64).reshape(-1)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"start must be a finite [x, y, theta], got {c.tolist()}")
+        self.centres[0] = c
+        self.velocities[0] = 0.0
+        self.movable[0] = False
+        self._adjacent = None
+        self._refresh_radii()
+
+    def advance_start(self, length: float, end_pose: Optional[ArrayLike] = None) -> FloatArray:
         """Fix the first ``length`` metres of the path for execution (§7.3, Fig. 7.11).
 
         The bubbles whose centre lies within the first ``length`` of the path are dropped and
         an immovable bubble is put at the configuration reached, ``p_1'``; its radius is the
         free radius there (at least ``r_1 − l`` by the triangle inequality, so the chain stays
         connected). Returns ``p_1'``.
+
+        ``end_pose``, when given, is the configuration the executed part really ends at (a
+        turn on the spot has no length but changes the heading).
 
         Raises:
             ValueError: ``length`` negative or beyond the end of the path.
@@ -449,6 +471,11 @@ class BubbleBand:
                 break
             travelled += ext
             new_start = pc.end
+        if end_pose is not None:
+            end = np.asarray(end_pose, dtype=np.float64).reshape(-1)
+            if end.shape != (3,) or not np.all(np.isfinite(end)):
+                raise ValueError(f"end_pose must be a finite [x, y, theta], got {end.tolist()}")
+            new_start = end.copy()
         positions = self.centre_positions()
         keep = positions > length + 1e-9
         keep[-1] = True
@@ -515,6 +542,13 @@ class BubbleBand:
             1.0 / safe - 1.0 / p.influence_distance
         )
         f += np.where(near, push, 0.0)[:, None] * self.radius_gradients[i]
+        if p.heading_gain > 0.0:
+            # our addition: P_h = (K_h/2)(ρ Δθ)², Δθ from the band's tangent (or its reverse
+            # for a centre driven backward), so that aligned centres join by straight lines
+            tangent_angle = np.arctan2(tangent[:, 1], tangent[:, 0])
+            # modulo π: the heading may be the tangent or its reverse
+            delta = np.mod(c[1:-1, 2] - tangent_angle + 0.5 * math.pi, math.pi) - 0.5 * math.pi
+            f[:, 2] -= p.heading_gain * self.metric.angular_scale**2 * delta
         f[:, 2] /= self.metric.angular_scale  # ∂/∂(ρθ) = (∂/∂θ)/ρ
         force[1:-1] = f
         force[~self.movable] = 0.0

@@ -42,7 +42,13 @@ import numpy as np
 from hilare.models.geometry import FloatArray
 from hilare.models.kinematics import LimitsLike
 from hilare_band.bezier import Approximation, BezierCurve, CurvePiece, approximate_piece
-from hilare_band.pieces import PathPiece, PieceKind, is_cusp
+from hilare_band.pieces import (
+    PathPiece,
+    PieceKind,
+    drop_short_pieces,
+    is_cusp,
+    straighten_small_turns,
+)
 from hilare_band.timing import (
     CurveGeometry,
     Geometry,
@@ -166,6 +172,11 @@ class ControllerParams:
         max_arc_angle: arcs wider than this are split [rad].
         commit_margin: Δ of step 11 [s]: commit when the committed execution ends within it.
         min_part_length: never fix a part shorter than this, unless the piece is [m].
+        min_piece_length: pieces of the band's path shorter than this are dropped [m].
+        min_arc_angle: arcs turning less than this are executed along their chord [rad].
+        min_turn_angle: turns on the spot smaller than this are skipped [rad].
+        look_ahead_margin: share of the look-ahead entry speed used as the final speed of a
+            part (the pieces ahead may still change before they are fixed).
     """
 
     limits: LimitsLike
@@ -174,6 +185,10 @@ class ControllerParams:
     max_arc_angle: float = math.pi / 2
     commit_margin: float = 1.0
     min_part_length: float = 0.2
+    min_piece_length: float = 1e-3
+    min_arc_angle: float = 0.1
+    min_turn_angle: float = 0.035
+    look_ahead_margin: float = 0.8
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.commit_margin) and self.commit_margin > 0.0):
@@ -194,6 +209,7 @@ class Commit:
             already ends at rest).
         length: length of the fixed part along the band's path [m] (the band advance).
         final: True when the nominal part ends the path.
+        end_pose: configuration at the end of the nominal part (the band's new start).
     """
 
     sequence: int
@@ -202,6 +218,7 @@ class Commit:
     stop: tuple[TimedPiece, ...]
     length: float
     final: bool = False
+    end_pose: Optional[FloatArray] = None
 
     @property
     def nominal_duration(self) -> float:
@@ -225,6 +242,7 @@ class ControllerState(enum.Enum):
 
     COMMITTED = "committed"
     WAITING = "waiting"
+    STALLED = "stalled"
     DONE = "done"
 
 
@@ -233,7 +251,9 @@ class ControllerOutput:
     """Result of one controller step.
 
     Attributes:
-        state: committed a part, waited for the margin, or the path is done.
+        state: committed a part, waited for the margin, could not time the band's path from
+            the current speed (STALLED: the command brakes on its continuation; restart from
+            rest with :meth:`ExecutionController.restart`), or the path is done.
         commit: the new poster content (with COMMITTED).
         advance: length by which the band must advance its start (with COMMITTED) [m].
     """
@@ -256,6 +276,12 @@ class ExecutionController:
         # inside the (3/2)·v²/a_m of the length rule
         self._stop_timing = TimingOptions(TimingLaw.SPLINE2, 0.0, params.timing.degenerate_b)
 
+    def restart(self, s_c: float) -> None:
+        """Start again from rest at execution time ``s_c`` (after a stop)."""
+        self.v_i = 0.0
+        self.s_i = s_c
+        self.done = False
+
     def _geometries(self, piece: PathPiece) -> list[Geometry]:
         p = self.params
         return geometries_of(piece, p.approximation, p.max_arc_angle)
@@ -265,6 +291,9 @@ class ExecutionController:
         command's current execution time ``s_c``."""
         p = self.params
         lim = p.limits
+        pieces = straighten_small_turns(
+            drop_short_pieces(pieces, p.min_piece_length), p.min_arc_angle, p.min_turn_angle
+        )
         if self.done or not pieces:
             self.done = self.done or (not pieces and self.v_i <= 1e-9)
             return ControllerOutput(ControllerState.DONE if self.done else ControllerState.WAITING)
@@ -275,16 +304,15 @@ class ExecutionController:
         must_stop = following is None or is_cusp(first, following)
         cap = 0.0
         if not must_stop and following is not None:
-            # the next piece must be enterable at this speed and able to stop (§7.3)
-            entry = self._geometries(following)
-            cap = min(
-                lim.v_max,
-                math.sqrt(2.0 / 3.0 * lim.a_max * following.abs_length),
-                max_end_speed(_reversed(entry[0]), 0.0, lim, p.timing),
-            )
+            # what follows must be enterable at this speed and able to stop (§7.3)
+            cap = self._entry_cap(pieces[1:])
         geos = self._geometries(first)
-        timed = time_sequence(geos, lim, p.timing, self.v_i, cap,
-                              [False] * (len(geos) - 1) + [must_stop])
+        try:
+            timed = time_sequence(geos, lim, p.timing, self.v_i, cap,
+                                  [False] * (len(geos) - 1) + [must_stop])
+        except InfeasibleTimingError:
+            # the band changed ahead: no valid continuation from this speed
+            return ControllerOutput(ControllerState.STALLED)
         nominal, length, rest = self._cut(first, geos, timed)
         v_f = nominal[-1].v_end
         if rest:
@@ -304,12 +332,39 @@ class ExecutionController:
                                         0.0, [False] * (len(nominal) - 1) + [True])
                 v_f = 0.0
         final = following is None and not rest
-        commit = Commit(self.sequence, self.s_i, tuple(nominal), tuple(stop), length, final)
+        end_pose = nominal[-1].geometry.pose(np.array([1.0]))[0]
+        commit = Commit(self.sequence, self.s_i, tuple(nominal), tuple(stop), length, final,
+                        end_pose)
         self.sequence += 1
         self.s_i += commit.nominal_duration
         self.v_i = v_f
         self.done = final
         return ControllerOutput(ControllerState.COMMITTED, commit, length)
+
+    def _entry_cap(self, ahead: Sequence[PathPiece]) -> float:
+        """Largest speed at which the pieces ahead can be entered and the robot still stop
+        within them: a backward pass over the pieces up to a stopping distance from v_m (or
+        the next cusp or turn), plus the rule's ``v <= sqrt((2/3)·a_m·ℓ_next)``."""
+        p = self.params
+        lim = p.limits
+        window: list[Geometry] = []
+        travelled = 0.0
+        horizon = stopping_length(lim.v_max, lim.a_max)
+        for k, piece in enumerate(ahead):
+            if piece.kind is PieceKind.TURN:
+                break
+            geos = self._geometries(piece)
+            window.extend(geos)
+            travelled += piece.abs_length
+            cusp = k + 1 < len(ahead) and is_cusp(piece, ahead[k + 1])
+            if travelled >= horizon or cusp:
+                break
+        cap = 0.0
+        for geometry in reversed(window):
+            cap = max_end_speed(_reversed(geometry), cap, lim, p.timing)
+        rule = math.sqrt(2.0 / 3.0 * lim.a_max * ahead[0].abs_length) if ahead else 0.0
+        # the band ahead keeps moving until it is fixed: keep a margin on the look-ahead
+        return min(lim.v_max, p.look_ahead_margin * cap, rule)
 
     def _cut(
         self, piece: PathPiece, geos: Sequence[Geometry], timed: Sequence[TimedPiece]
@@ -454,6 +509,12 @@ class CommandStage:
             self._current = self._queue.pop(0)
             self.state = CommandState.EXECUTING
             self.s_c = commit.start_time
+
+    def restart(self) -> None:
+        """A new track request after a stop: wait for a curve ending at rest."""
+        self._queue.clear()
+        self._current = None
+        self.state = CommandState.WAITING
 
     @staticmethod
     def _locate(timed: Sequence[TimedPiece], s: float) -> tuple[TimedPiece, float]:

@@ -262,6 +262,62 @@ def merge_pieces(pieces: Sequence[PathPiece], tol: float = 1e-6) -> list[PathPie
     return out
 
 
+def drop_short_pieces(
+    pieces: Sequence[PathPiece], min_length: float, min_angle: float = 1e-3
+) -> list[PathPiece]:
+    """``pieces`` without those shorter than ``min_length`` [m] (turns: ``min_angle`` [rad]),
+    each remaining piece re-anchored at the end of the previous one.
+
+    The band's paths between chattering centres contain sub-millimetre arcs and cusps that no
+    speed profile can enter; dropping them moves the path by at most the dropped lengths.
+    """
+    kept = [
+        pc for pc in pieces
+        if not (pc.abs_length < min_length if pc.kind is not PieceKind.TURN
+                else abs(pc.angle) < min_angle)
+    ]
+    if not kept:
+        return []
+    out = [kept[0].with_start(pieces[0].start)]
+    for pc in kept[1:]:
+        out.append(pc.with_start(out[-1].end))
+    return merge_pieces(out)
+
+
+def straighten_small_turns(
+    pieces: Sequence[PathPiece], min_arc_angle: float, min_turn_angle: float
+) -> list[PathPiece]:
+    """Arcs turning less than ``min_arc_angle`` [rad] become their chords; turns on the spot
+    smaller than ``min_turn_angle`` are dropped.
+
+    Positions stay continuous; the heading steps by at most half the arc's angle at each end
+    (or the dropped turn). Execution needs it: the curvature of a Bézier arc must ramp from 0
+    to about 1/R and back within the arc, so a very short arc violates any angular
+    acceleration bound at any speed.
+    """
+    out: list[PathPiece] = []
+    for pc in pieces:
+        if pc.kind is PieceKind.TURN:
+            if abs(pc.angle) >= min_turn_angle:
+                out.append(pc)
+            continue
+        if pc.kind is not PieceKind.STRAIGHT and abs(pc.heading_change) < min_arc_angle:
+            a, b = pc.start, pc.end
+            chord = b[:2] - a[:2]
+            length = float(np.hypot(chord[0], chord[1]))
+            if length <= LENGTH_TOLERANCE:
+                continue
+            heading = math.atan2(chord[1], chord[0])
+            if pc.direction < 0:
+                heading += math.pi
+            out.append(PathPiece(PieceKind.STRAIGHT,
+                                 np.array([a[0], a[1], wrap_angle(heading)]),
+                                 math.copysign(length, pc.length)))
+            continue
+        out.append(pc)
+    return out
+
+
 def path_length(pieces: Sequence[PathPiece]) -> float:
     """Total travelled length of the reference point [m]."""
     return float(sum(p.abs_length for p in pieces))
@@ -327,8 +383,10 @@ __all__ = [
     "as_configurations",
     "configurations_along",
     "cumulative_lengths",
+    "drop_short_pieces",
     "is_cusp",
     "merge_pieces",
     "path_length",
     "sample_path",
+    "straighten_small_turns",
 ]

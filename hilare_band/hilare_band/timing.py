@@ -551,8 +551,13 @@ def max_end_speed(
 
     if ok(top):
         return top
-    grid = np.linspace(0.0, top, 5)
-    feasible = [v for v in grid if ok(float(v))]
+    # the feasible end speeds form an interval that may be narrow around v_start (a short
+    # piece can hardly change speed): try v_start and its neighbourhood as well
+    grid = np.unique(np.concatenate([
+        np.linspace(0.0, top, 5),
+        np.clip(v_start * np.array([0.5, 0.8, 1.0, 1.25, 1.6, 2.0]), 0.0, top),
+    ]))
+    feasible = [float(v) for v in grid if ok(float(v))]
     if not feasible:
         return 0.0
     lo = float(max(feasible))

@@ -86,7 +86,8 @@ def test_a_stalled_controller_makes_the_command_stop_on_the_continuation() -> No
     assert last.end_speed > 0.0 and last.stop
     stop_start = states.index(CommandState.STOPPING)
     travelled = float(np.sum(np.hypot(*np.diff(poses[stop_start - 1:, :2], axis=0).T)))
-    assert travelled <= stopping_length(last.end_speed, LIMITS.a_max) + 1e-3
+    # (one command step of the nominal part is in the measured stretch)
+    assert travelled <= stopping_length(last.end_speed, LIMITS.a_max) + LIMITS.v_max * 0.01 + 1e-3
     assert abs(speeds[-1]) == 0.0
     assert not np.allclose(poses[-1], _t73_path()[-1].end)  # it stopped early, safely
 
