@@ -7,7 +7,7 @@ LINT_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc 
 TYPE_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc \
               hilare_band/hilare_band hilare_sim/hilare_sim
 
-.PHONY: setup demo test lint typecheck unit bench bench-quick clean
+.PHONY: setup demo test lint typecheck unit bench bench-quick bench-modules clean
 
 setup:
 	@scripts/setup.sh
@@ -36,6 +36,11 @@ bench: setup
 bench-quick: setup
 	@scripts/setup_bench_irsim.sh
 	@$(RUN) python scripts/bench_report.py --quick --output /tmp/BENCHMARKS.quick.md
+
+# Sections 6-10 only (Avoid, Pilo, SBC, replay, Band; a few minutes): the other sections' JSON
+# in benchmarks/ is kept as it is.
+bench-modules: setup
+	@$(RUN) python scripts/bench_report.py --only avoid,pilo,sbc,replay,band
 
 clean:
 	rm -rf build install log .colcon

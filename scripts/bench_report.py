@@ -50,6 +50,11 @@ SCRIPTS = REPO / "scripts"
 BENCH_EXECUTORS = SCRIPTS / "bench_executors.py"
 BENCH_FRAMEWORK = SCRIPTS / "bench_framework.py"
 BENCH_MODELS = SCRIPTS / "bench_models.py"
+BENCH_AVOID = SCRIPTS / "bench_avoid.py"
+BENCH_PILO = SCRIPTS / "bench_pilo.py"
+BENCH_SBC = SCRIPTS / "bench_sbc.py"
+BENCH_REPLAY = SCRIPTS / "bench_replay.py"
+BENCH_BAND = SCRIPTS / "bench_band.py"
 MODELS_JSON = "models.json"
 MODELS_MD = "models.md"
 DEFAULT_OUTPUT = REPO / "BENCHMARKS.md"
@@ -61,6 +66,17 @@ FRAMEWORK_JSON = "framework.json"
 LONG_JITTER_JSON = "jitter_10min.json"
 NOISE_JSON = "jitter_noise_10min.json"
 META_JSON = "report_meta.json"
+AVOID_JSON = "avoid.json"
+PILO_JSON = "pilo.json"
+SBC_JSON = "sbc.json"
+REPLAY_JSON = "replay.json"
+BAND_JSON = "band.json"
+
+GROUPS = ("executors", "framework", "models", "jitter", "avoid", "pilo", "sbc", "replay",
+          "band")
+"""Names ``--only`` accepts; ``jitter`` is the official jitter run and its noise floor, which
+always run together."""
+MODULE_GROUPS = ("avoid", "pilo", "sbc", "replay", "band")
 
 LONG_JITTER_S = 600.0
 QUICK_LONG_JITTER_S = 5.0
@@ -84,6 +100,19 @@ MAKE_QUICK = "make bench-quick"
 CMD_FULL = "scripts/run.sh python scripts/bench_report.py"
 CMD_QUICK = f"{CMD_FULL} --quick --output /tmp/BENCHMARKS.quick.md"
 CMD_RENDER = f"{CMD_FULL} --render-only"
+MAKE_MODULES = "make bench-modules"
+CMD_MODULES = f"{CMD_FULL} --only {','.join(MODULE_GROUPS)}"
+
+AVOID_TARGET_P99_MS = 0.5
+AVOID_TARGET_CASES = ("rtcam_step", "rtptcam_step", "classify_plus_rtptcam_step")
+NAV2_PEER_MS = 4.5  # the issue's figure for Nav2's collision monitor, one 360-point scan
+AVOID_PERIOD_S = 0.05  # hilare_avoid/config/avoid.yaml: that of US (digest: 50 ms)
+SBC_TARGET_P99_MS = 1.0
+SBC_PERIOD_S = 0.05  # seed-architecture.md, open question 4: SBC 50 ms (proposal)
+REPLAY_TARGET_MEDIAN_MS = 1.0
+BAND_TARGET_P99_MS = 2.0  # band update at 50 bubbles
+BAND_TARGET_BUBBLES = 50
+BAND_BEZIER_TARGET_MS = 1.0  # Bezier fit + time parameterisation
 
 
 # --- running the steps --------------------------------------------------------------------------
@@ -95,17 +124,31 @@ class Step:
     cmd: list[str]
     json_name: str
     timeout_s: float
+    stdout_json: Optional[Path] = None
+    """For scripts without ``--json``: their stdout (a JSON object) is kept in this file."""
     rc: Optional[int] = None
     seconds: Optional[float] = None
     note: str = ""
     load: list[float] = field(default_factory=list)
+    started_at: str = ""
+    commit: str = ""
+    load_at_start: str = ""
+    load_at_end: str = ""
 
     def as_json(self) -> JsonDict:
+        shown = display_cmd(self.cmd) + (f" > {rel(self.stdout_json)}" if self.stdout_json
+                                         else "")
         return {
-            "name": self.name, "cmd": display_cmd(self.cmd), "json": self.json_name,
+            "name": self.name, "cmd": shown, "json": self.json_name,
             "rc": self.rc, "seconds": self.seconds, "note": self.note,
-            "loadavg_1min": summary(self.load),
+            "loadavg_1min": summary(self.load), "started_at": self.started_at,
+            "commit": self.commit, "loadavg_at_start": self.load_at_start,
+            "loadavg_at_end": self.load_at_end,
         }
+
+    @property
+    def script(self) -> Path:
+        return Path(self.cmd[1])
 
 
 def display_cmd(cmd: Sequence[str]) -> str:
@@ -158,24 +201,44 @@ class LoadSampler:
                     step.load.append(load)
 
 
+def loadavg_text() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def now_iso() -> str:
+    return dt.datetime.now(dt.UTC).astimezone().isoformat(timespec="seconds")
+
+
 def run_steps(steps: Sequence[Step], sampler: LoadSampler, log_dir: Path) -> None:
     """Run ``steps`` at the same time (one step: output on our stdout; several: to log files,
-    printed once they end), each with its hard timeout."""
+    printed once they end), each with its hard timeout. A step whose script does not exist
+    is recorded as not run."""
+    missing = [s for s in steps if not s.script.is_file()]
+    for step in missing:
+        step.note = f"not run: {rel(step.script)} does not exist"
+        print(f"[report] {step.name}: {step.note}", flush=True)
+    steps = [s for s in steps if s not in missing]
+    if not steps:
+        return
     sampler.track(steps)
     logs: list[Optional[Path]] = []
     procs: list[subprocess.Popen] = []
     started = time.monotonic()
+    commit = git("rev-parse", "--short", "HEAD") or "unknown"
     for step in steps:
         print(f"[report] {step.name}: {display_cmd(step.cmd)}", flush=True)
+        step.started_at, step.commit, step.load_at_start = now_iso(), commit, loadavg_text()
         log = log_dir / f"{step.name}.log" if len(steps) > 1 else None
         logs.append(log)
-        out = log.open("wb") if log is not None else None
+        err = log.open("wb") if log is not None else None
+        out = captured(step).open("wb") if step.stdout_json is not None else err
         try:
-            procs.append(subprocess.Popen(step.cmd, cwd=REPO, stdout=out, stderr=out,
+            procs.append(subprocess.Popen(step.cmd, cwd=REPO, stdout=out, stderr=err,
                                           start_new_session=True))
         finally:
-            if out is not None:
-                out.close()
+            for stream in {out, err}:
+                if stream is not None:
+                    stream.close()
     for step, proc, log in zip(steps, procs, logs, strict=True):
         remaining = step.timeout_s - (time.monotonic() - started)
         try:
@@ -185,11 +248,34 @@ def run_steps(steps: Sequence[Step], sampler: LoadSampler, log_dir: Path) -> Non
             step.rc = proc.returncode
             step.note = f"killed after {step.timeout_s:.0f} s"
         step.seconds = round(time.monotonic() - started, 1)
+        step.load_at_end = loadavg_text()
+        keep_stdout_json(step)
         if log is not None:
             print(log.read_text(errors="replace"), flush=True)
         print(f"[report] {step.name}: rc={step.rc} in {step.seconds:.0f} s {step.note}",
               flush=True)
     sampler.track([])
+
+
+def captured(step: Step) -> Path:
+    """Where a step's stdout goes until it is known to be a JSON object."""
+    assert step.stdout_json is not None
+    return step.stdout_json.with_name(step.stdout_json.name + ".stdout")
+
+
+def keep_stdout_json(step: Step) -> None:
+    """Move a step's captured stdout to its JSON file when it parses as one JSON object (so
+    a failed run leaves no JSON, and the report says *not measured*)."""
+    if step.stdout_json is None:
+        return
+    raw = captured(step)
+    data = read_json(raw)
+    if data:
+        os.replace(raw, step.stdout_json)
+        return
+    step.note = (step.note + "; " if step.note else "") + "stdout was not a JSON object"
+    print(raw.read_text(errors="replace")[-2000:], flush=True)
+    raw.unlink(missing_ok=True)
 
 
 def kill_group(proc: subprocess.Popen) -> None:
@@ -204,21 +290,30 @@ def kill_group(proc: subprocess.Popen) -> None:
         proc.wait()
 
 
-def plan(args: argparse.Namespace, json_dir: Path) -> list[list[Step]]:
-    """The report's steps; the steps of one inner list run at the same time."""
+def plan(args: argparse.Namespace, json_dir: Path) -> list[tuple[str, list[Step]]]:
+    """The report's steps by group (``--only`` names); the steps of a group run at the same
+    time, the groups one after the other."""
     py = sys.executable
     quick = ["--quick"] if args.quick else []
     timeout = STEP_TIMEOUT_QUICK_S if args.quick else STEP_TIMEOUT_S
     long_s = args.long_jitter_seconds
     long_timeout = long_s + LONG_STEP_EXTRA_S
-    return [
-        [Step("executors", [py, str(BENCH_EXECUTORS), *quick, "--json",
-                            str(json_dir / EXECUTORS_JSON)], EXECUTORS_JSON, timeout)],
-        [Step("framework", [py, str(BENCH_FRAMEWORK), *quick, "--json",
-                            str(json_dir / FRAMEWORK_JSON)], FRAMEWORK_JSON, timeout)],
-        [Step("models", [py, str(BENCH_MODELS), *quick, "--json", str(json_dir / MODELS_JSON),
-                         "--markdown", str(json_dir / MODELS_MD)], MODELS_JSON, timeout)],
-        [
+    # short sizes in quick mode; the scripts' own defaults otherwise
+    avoid_size = ["--steps", "300", "--warmup", "30"] if args.quick else []
+    pilo_size = ["--repeats", "20"] if args.quick else []
+    sbc_size = ["--runs", "1", "--warmup", "0"] if args.quick else []
+    replay_size = ["--quick", "--repeats", "1"] if args.quick else []
+    groups = [
+        ("executors", [Step("executors", [py, str(BENCH_EXECUTORS), *quick, "--json",
+                                          str(json_dir / EXECUTORS_JSON)], EXECUTORS_JSON,
+                            timeout)]),
+        ("framework", [Step("framework", [py, str(BENCH_FRAMEWORK), *quick, "--json",
+                                          str(json_dir / FRAMEWORK_JSON)], FRAMEWORK_JSON,
+                            timeout)]),
+        ("models", [Step("models", [py, str(BENCH_MODELS), *quick, "--json",
+                                    str(json_dir / MODELS_JSON), "--markdown",
+                                    str(json_dir / MODELS_MD)], MODELS_JSON, timeout)]),
+        ("jitter", [
             Step("jitter_long", [py, str(BENCH_FRAMEWORK), "--executors", FRAMEWORK_EXECUTOR,
                                  "--only", "jitter", "--jitter-seconds", f"{long_s:g}",
                                  "--json", str(json_dir / LONG_JITTER_JSON)],
@@ -227,8 +322,26 @@ def plan(args: argparse.Namespace, json_dir: Path) -> list[list[Step]]:
                                 "--jitter-drivers", NOISE_DRIVER, "--jitter-seconds",
                                 f"{long_s:g}", "--json", str(json_dir / NOISE_JSON)],
                  NOISE_JSON, long_timeout),
-        ],
+        ]),
+        # bench_avoid.py, bench_sbc.py and bench_band.py print their JSON on stdout only
+        ("avoid", [Step("avoid", [py, str(BENCH_AVOID), *avoid_size], AVOID_JSON, timeout,
+                        stdout_json=json_dir / AVOID_JSON)]),
+        ("pilo", [Step("pilo", [py, str(BENCH_PILO), *pilo_size, "--json",
+                                str(json_dir / PILO_JSON)], PILO_JSON, timeout)]),
+        ("sbc", [Step("sbc", [py, str(BENCH_SBC), *sbc_size], SBC_JSON, timeout,
+                      stdout_json=json_dir / SBC_JSON)]),
+        ("replay", [Step("replay", [py, str(BENCH_REPLAY), *replay_size, "--json",
+                                    str(json_dir / REPLAY_JSON)], REPLAY_JSON, timeout)]),
+        ("band", [Step("band", [py, str(BENCH_BAND), *band_args(args.quick)], BAND_JSON,
+                       timeout, stdout_json=json_dir / BAND_JSON)]),
     ]
+    assert tuple(name for name, _ in groups) == GROUPS
+    return [(name, steps) for name, steps in groups if name in args.only]
+
+
+def band_args(quick: bool) -> list[str]:
+    """bench_band.py's arguments (none known yet: the script is written by the Band work)."""
+    return []
 
 
 # --- context of the run -------------------------------------------------------------------------
@@ -334,14 +447,20 @@ def render_header(meta: JsonDict) -> list[str]:
         "",
         "<!-- Generated by scripts/bench_report.py; do not edit by hand. -->",
         "",
-        f"Regenerate with `{MAKE_FULL}` (= `{CMD_FULL}`, about 20 minutes, including the "
-        f"10-minute jitter run); `{MAKE_QUICK}` (= `{CMD_QUICK}`) is a < 2-minute smoke run. "
-        f"`{CMD_RENDER}` re-derives this file from the JSON in `benchmarks/` without "
-        "measuring again. The raw results of every run are in "
+        f"Regenerate with `{MAKE_FULL}` (= `{CMD_FULL}`, about 25 minutes, including the "
+        f"10-minute jitter run); `{MAKE_MODULES}` (= `{CMD_MODULES}`, a few minutes) "
+        "re-measures sections 6-10 only and keeps the other sections' JSON as it is (any "
+        f"subset of {', '.join(GROUPS)} can be given to `--only`); `{MAKE_QUICK}` "
+        f"(= `{CMD_QUICK}`) is a short smoke run. `{CMD_RENDER}` re-derives this file from the "
+        "JSON in `benchmarks/` without measuring again. The raw results of every run are in "
         f"`{meta.get('json_dir_display', 'benchmarks/')}`: `{EXECUTORS_JSON}`, "
-        f"`{FRAMEWORK_JSON}`, `{LONG_JITTER_JSON}`, `{NOISE_JSON}`, `{META_JSON}`.",
+        f"`{FRAMEWORK_JSON}`, `{MODELS_JSON}` (+ `{MODELS_MD}`), `{LONG_JITTER_JSON}`, "
+        f"`{NOISE_JSON}`, `{AVOID_JSON}`, `{PILO_JSON}`, `{SBC_JSON}`, `{REPLAY_JSON}`, "
+        f"`{BAND_JSON}`, `{META_JSON}`.",
         "",
-        f"- date: {meta['date']} (total runtime {fmt(meta.get('total_s'), '.0f')} s)",
+        f"- date: {meta['date']} (total runtime {fmt(meta.get('total_s'), '.0f')} s)"
+        + (f"; steps {', '.join(meta['refreshes'][0]['only'])} only" if
+           meta.get("refreshes") and meta["refreshes"][0].get("date") == meta["date"] else ""),
         f"- machine: {info.get('platform')}; CPU {info.get('cpu_model')}, "
         f"{info.get('cpu_count')} cores; Python {info.get('python')}; rclpy {info.get('rclpy')}; "
         f"RMW {info.get('rmw')}",
@@ -354,16 +473,45 @@ def render_header(meta: JsonDict) -> list[str]:
     ]
     if meta.get("note"):
         lines.append(f"- note on this run: {meta['note']}")
-    lines += ["", "Steps of this run (child processes; 1-min load average sampled every "
-              f"{LOAD_SAMPLE_S:.0f} s while they ran):", ""]
+    for refresh in meta.get("refreshes", []):
+        if refresh.get("date") != meta["date"]:
+            lines.append(refresh_line(refresh))
+    lines += ["", "Steps (child processes, one group after the other; 1-min load average at "
+              f"the step's start, sampled every {LOAD_SAMPLE_S:.0f} s while it ran, and at its "
+              "end):", ""]
     lines.append(markdown_table(
-        ["step", "command", "rc", "s", "load min/mean/max"],
-        [[s["name"], f"`{s['cmd']}`", fmt(s.get("rc")), fmt(s.get("seconds"), ".0f"),
+        ["step", "command", "started", "commit", "rc", "s", "load start", "load min/mean/max",
+         "load end"],
+        [[s["name"], f"`{s['cmd']}`", (s.get("started_at") or "-")[:16],
+          f"`{s['commit']}`" if s.get("commit") else "-", fmt(s.get("rc")),
+          fmt(s.get("seconds"), ".0f"), first_load(s.get("loadavg_at_start")),
           "/".join(fmt(s["loadavg_1min"].get(k)) for k in ("min", "mean", "max"))
-          + (f" ({s['note']})" if s.get("note") else "")]
+          + (f" ({s['note']})" if s.get("note") else ""), first_load(s.get("loadavg_at_end"))]
          for s in meta.get("steps", [])],
     ))
     return lines
+
+
+def first_load(text: Optional[str]) -> str:
+    """The 1-minute figure of a ``"1 5 15"`` load-average string."""
+    return text.split()[0] if text else "-"
+
+
+def refresh_line(refresh: JsonDict) -> str:
+    """A header line for a later ``--only`` run."""
+    gitinfo = refresh.get("git", {})
+    dirty = gitinfo.get("dirty", [])
+    end = gitinfo.get("commit_at_end")
+    return (
+        f"- refreshed by `--only {','.join(refresh.get('only', []))}` on {refresh.get('date')} "
+        f"(runtime {fmt(refresh.get('total_s'), '.0f')} s) at commit `{gitinfo.get('commit')}`"
+        + (f" (HEAD `{end}` at its end)" if end and end != gitinfo.get("commit") else "")
+        + (f", tree **dirty** ({len(dirty)} uncommitted paths besides this report's files)"
+           if dirty else ", tree clean")
+        + f"; load average at start {refresh.get('machine', {}).get('loadavg_at_start')}, at "
+        f"end {refresh.get('loadavg_at_end', '-')}"
+        + (f"; note: {refresh['note']}" if refresh.get("note") else "")
+    )
 
 
 def render_executors(ex: JsonDict, fw: JsonDict, meta: JsonDict) -> list[str]:
@@ -729,6 +877,380 @@ def render_idle(fw: JsonDict, meta: JsonDict) -> list[str]:
     return lines
 
 
+# --- sections 6-10: the modules' cycle benchmarks and replay ---------------------------------
+def step_of(meta: JsonDict, json_name: str) -> JsonDict:
+    return next((s for s in meta.get("steps", []) if s.get("json") == json_name), {})
+
+
+def section_context(data: JsonDict, meta: JsonDict, json_name: str) -> list[str]:
+    """The command that produced ``json_name``, the machine and the load while it ran."""
+    step = step_of(meta, json_name)
+    info = data.get("machine") or meta.get("machine", {})
+    load = step.get("loadavg_1min", {})
+    return [
+        f"Command: `{step.get('cmd', '-')}` (rc {fmt(step.get('rc'))}, "
+        f"{fmt(step.get('seconds'), '.0f')} s).",
+        "",
+        f"Machine: {info.get('platform')}, {info.get('cpu_model')} x {info.get('cpu_count')}, "
+        f"Python {info.get('python')}; started {step.get('started_at', '-')} at commit "
+        f"`{step.get('commit', '-')}`; load average (1, 5, 15 min) at start "
+        f"{step.get('loadavg_at_start') or info.get('loadavg_at_start')}, 1-min "
+        f"min/mean/max while it ran {'/'.join(fmt(load.get(k)) for k in ('min', 'mean', 'max'))}"
+        f" ({fmt(load.get('n'))} samples), at end {step.get('loadavg_at_end', '-')}.",
+    ]
+
+
+def p99_verdict(p99: Optional[float], target: Optional[float]) -> str:
+    if target is None:
+        return "-"
+    if p99 is None:
+        return "MISS (no data)"
+    return "PASS" if p99 <= target else f"MISS (p99 {p99:.3f} ms)"
+
+
+def share_of(value_ms: Optional[float], period_s: float) -> str:
+    """``value_ms`` as a percentage of a period."""
+    r = ratio(value_ms, period_s * 1000.0)
+    return "-" if r is None else f"{100.0 * r:.1f} %"
+
+
+def timing_cells(stats: JsonDict) -> list[str]:
+    return [fmt(stats.get("n")), fmt(stats.get("p50_ms"), ".3f"),
+            fmt(stats.get("p99_ms"), ".3f"), fmt(stats.get("mean_ms"), ".3f"),
+            fmt(stats.get("max_ms"), ".3f")]
+
+
+AVOID_LABELS = {
+    "classify": "classify (real obstacles vs the virtual map segments)",
+    "rtcam_step": "RtCam.step (goal 5 m ahead)",
+    "rtptcam_step": "RtPtCam.step (obstacles already classified)",
+    "classify_plus_rtptcam_step": "track cycle: classify + RtPtCam.step",
+}
+
+
+def render_avoid(data: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 6. Avoid cycle (RtCam / RtPtCam)", ""]
+    timings = data.get("timings", {})
+    if not timings:
+        return [*lines, not_measured(AVOID_JSON, meta)]
+    target = data.get("target_p99_ms", AVOID_TARGET_P99_MS)
+    inputs = data.get("inputs", {})
+    lines += [
+        "`scripts/bench_avoid.py`: one Avoid cycle on prepared input, `time.perf_counter` "
+        "around each call, the cases interleaved call by call after "
+        f"{fmt(data.get('warmup'))} warm-up cycles, {fmt(data.get('steps'))} timed. Input per "
+        f"pose ({fmt(inputs.get('poses'))} free poses of the `lab` world, cycled): the laser "
+        "scan segmented into "
+        f"{fmt(inputs.get('laser_segments_mean'), '.1f')} segments on average (max "
+        f"{fmt(inputs.get('laser_segments_max'))}), "
+        f"{fmt(inputs.get('points_mean'), '.1f')} points (laser points + the 32 sonar echoes; "
+        f"max {fmt(inputs.get('points_max'))}), {fmt(inputs.get('virtual_segments'))} virtual "
+        f"map segments to classify against. Target: p99 ≤ {target:g} ms per step.",
+        "",
+        *section_context(data, meta, AVOID_JSON),
+        "",
+    ]
+    rows = []
+    verdicts = []
+    for name, stats in timings.items():
+        targeted = name in AVOID_TARGET_CASES
+        verdict = p99_verdict(stats.get("p99_ms"), target if targeted else None)
+        if targeted:
+            verdicts.append((AVOID_LABELS.get(name, name), verdict))
+        rows.append([AVOID_LABELS.get(name, name), *timing_cells(stats),
+                     f"≤ {target:g}" if targeted else "- (part of the track cycle)", verdict,
+                     share_of(stats.get("p99_ms"), AVOID_PERIOD_S),
+                     f"{fmt(ratio(NAV2_PEER_MS, stats.get('p50_ms')), '.0f')}× / "
+                     f"{fmt(ratio(NAV2_PEER_MS, stats.get('p99_ms')), '.0f')}×"])
+    lines.append(markdown_table(
+        ["case", "n", "p50 ms", "p99 ms", "mean ms", "max ms", "target p99 ms", "PASS/MISS",
+         "p99 / 50 ms period", f"cited Nav2 {NAV2_PEER_MS:g} ms / ours (p50 / p99)"], rows))
+    states = data.get("rtptcam_states", {})
+    if states:
+        lines += ["", "RtPtCam states over the timed steps: "
+                  + ", ".join(f"{k} {v}" for k, v in states.items()) + "."]
+    misses = [f"{label}: {v}" for label, v in verdicts if v != "PASS"]
+    lines += [
+        "",
+        f"**Summary.** {len(verdicts) - len(misses)} of {len(verdicts)} targeted rows PASS"
+        + (": " + "; ".join(misses) + "." if misses else ".")
+        + " **Peer.** The issue's peer, the Nav2 collision monitor (C++; about "
+        f"{NAV2_PEER_MS:g} ms per 360-point scan, the issue's figure), is **not runnable "
+        "here**: this machine has the pinned rclpy wheels only, no Nav2 and no C++ ROS 2 build "
+        "to compile it against, so no ratio in the same run can be given. Given instead: the "
+        "cited figure divided by ours (last column; a cross-machine, cross-workload reference "
+        "only, **not** measured in the same run), and the share of Avoid's "
+        f"{AVOID_PERIOD_S * 1000:.0f} ms period (that of US) a step's p99 takes.",
+    ]
+    return lines
+
+
+PILO_STAGES = {
+    "build": "build (trajectory_from_poses)",
+    "parameterise": "parameterise",
+    "setpoints": "setpoints(dt), the whole trajectory",
+    "parameterise+setpoints": "parameterise + setpoints",
+    "setpoint_at": "setpoint_at (one set-point, the per-period call)",
+}
+
+
+def render_pilo(data: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 7. Pilo: trajectory parameterisation and set-points", ""]
+    cases = data.get("cases", {})
+    if not cases:
+        return [*lines, not_measured(PILO_JSON, meta)]
+    limits = data.get("limits", {})
+    dt_s = data.get("dt_s") or AVOID_PERIOD_S
+    lines += [
+        "`scripts/bench_pilo.py`: `p1` is the polyline of Avoid scenario P1, `random50` a "
+        "seeded random polyline of 50 corners; corners blended with clothoids (corner radius "
+        f"{fmt(data.get('corner_radius_m'), 'g')} m), Hilare2's limits (v "
+        f"{fmt(limits.get('v_max'), 'g')} m/s, ω {fmt(limits.get('w_max'), 'g')} rad/s, a "
+        f"{fmt(limits.get('a_max'), 'g')} m/s², α {fmt(limits.get('alpha_max'), 'g')} rad/s²), "
+        f"dt {fmt(dt_s, 'g')} s; {fmt(data.get('repeats'))} repetitions per case, the cases "
+        "interleaved, each stage timed separately with `time.perf_counter`.",
+        "",
+        *section_context(data, meta, PILO_JSON),
+        "",
+    ]
+    traj_rows = []
+    for name, case in cases.items():
+        traj = case.get("trajectory", {})
+        pieces = ", ".join(f"{k} {v}" for k, v in traj.get("pieces", {}).items())
+        traj_rows.append([
+            name, fmt(traj.get("vertices")), fmt(traj.get("length_m"), ".2f"), pieces,
+            fmt(traj.get("duration_s"), ".2f"), fmt(traj.get("lower_bound_duration_s"), ".2f"),
+            fmt(ratio(traj.get("duration_s"), traj.get("lower_bound_duration_s")), ".3f"),
+            fmt(traj.get("setpoints")),
+        ])
+    lines.append(markdown_table(
+        ["case", "vertices", "length m", "pieces", "duration s", "bound L/v + v/a s",
+         "duration / bound", "set-points"], traj_rows))
+    rows = []
+    for name, case in cases.items():
+        count = case.get("trajectory", {}).get("setpoints")
+        for stage, label in PILO_STAGES.items():
+            stats = case.get(stage, {})
+            per_point = ratio(stats.get("p50_ms"), count) if stage == "setpoints" else None
+            rows.append([name, label, fmt(stats.get("n")), fmt(stats.get("p50_ms"), ".3f"),
+                         fmt(stats.get("p99_ms"), ".3f"), fmt(stats.get("min_ms"), ".3f"),
+                         fmt(per_point * 1000.0 if per_point is not None else None, ".1f"),
+                         share_of(stats.get("p99_ms"), dt_s) if stage == "setpoint_at"
+                         else "-"])
+    lines += ["", markdown_table(
+        ["case", "stage", "n", "p50 ms", "p99 ms", "min ms", "µs per set-point (p50)",
+         f"p99 / {dt_s * 1000:.0f} ms period"], rows)]
+    at = {name: case.get("setpoint_at", {}).get("p99_ms") for name, case in cases.items()}
+    lines += [
+        "",
+        "**Summary.** No target is set for Pilo's core. No peer implementation is compared: "
+        "none is runnable on this machine (ROS 2 comes as the pinned rclpy wheels only, no C++ "
+        "ROS 2 packages or build). Given instead: the "
+        "time a trajectory takes against the bound length/v_max + v_max/a_max (duration / "
+        "bound), and the per-period call against the set-point period: `setpoint_at` p99 is "
+        + ", ".join(f"{fmt(v, '.3f')} ms ({name}, {share_of(v, dt_s)} of {dt_s * 1000:.0f} ms)"
+                    for name, v in at.items()) + ".",
+    ]
+    return lines
+
+
+def render_sbc(data: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 8. SBC plan step (wall follow)", ""]
+    overall = data.get("step", {})
+    if not overall:
+        return [*lines, not_measured(SBC_JSON, meta)]
+    target = data.get("target_p99_ms", SBC_TARGET_P99_MS)
+    inputs = data.get("inputs_per_step", {})
+    lines += [
+        "`scripts/bench_sbc.py`: `Plan.step` of SBC_WALL_FOLLOW on the WC-1 wall chain with "
+        "clutter boxes, in the closed-loop harness (the 32-sonar ring, the US per-side "
+        "segments and the segmented 361-beam laser simulated; only `Plan.step` timed, with "
+        f"`time.perf_counter`); {fmt(data.get('runs'))} timed runs with different seeds. Per "
+        f"step on average {fmt(inputs.get('laser_segments_mean'), '.1f')} laser segments (max "
+        f"{fmt(inputs.get('laser_segments_max'))}), "
+        f"{fmt(inputs.get('laser_points_mean'), '.1f')} laser points, "
+        f"{fmt(inputs.get('sonar_valid_echoes_mean'), '.1f')} valid echoes of "
+        f"{fmt(inputs.get('sonars'))} sonars. Target: p99 ≤ {target:g} ms per step.",
+        "",
+        *section_context(data, meta, SBC_JSON),
+        "",
+    ]
+    rows = [["all steps", *timing_cells(overall), f"≤ {target:g}",
+             p99_verdict(overall.get("p99_ms"), target),
+             share_of(overall.get("p99_ms"), SBC_PERIOD_S)]]
+    for phase, stats in data.get("per_phase", {}).items():
+        rows.append([f"phase {phase}", *timing_cells(stats), "-", "-",
+                     share_of(stats.get("p99_ms"), SBC_PERIOD_S)])
+    lines.append(markdown_table(
+        ["steps", "n", "p50 ms", "p99 ms", "mean ms", "max ms", "target p99 ms", "PASS/MISS",
+         f"p99 / {SBC_PERIOD_S * 1000:.0f} ms period"], rows))
+    per_run = data.get("per_run", [])
+    replies = data.get("final_replies", [])
+    if per_run:
+        run_rows = [[str(k), fmt(r.get("p50_ms"), ".3f"), fmt(r.get("p99_ms"), ".3f"),
+                     p99_verdict(r.get("p99_ms"), target),
+                     replies[k] if k < len(replies) else "-"]
+                    for k, r in enumerate(per_run)]
+        lines += ["", "Per run (the shared machine's load varies between runs):", "",
+                  markdown_table(["run (seed)", "p50 ms", "p99 ms", f"p99 ≤ {target:g} ms",
+                                  "final reply"], run_rows)]
+    run_p99 = [r.get("p99_ms") for r in per_run if r.get("p99_ms") is not None]
+    passing = sum(v <= target for v in run_p99)
+    lines += [
+        "",
+        f"**Summary.** Over all steps: **{p99_verdict(overall.get('p99_ms'), target)}** "
+        f"(p50 {fmt(overall.get('p50_ms'), '.3f')} ms, p99 {fmt(overall.get('p99_ms'), '.3f')} "
+        f"ms); {passing} of {len(run_p99)} runs have their own p99 within the target (best "
+        f"run {fmt(min(run_p99) if run_p99 else None, '.3f')} ms, worst "
+        f"{fmt(max(run_p99) if run_p99 else None, '.3f')} ms). No peer implementation is "
+        "compared: none is runnable on this machine (rclpy wheels only, no C++ ROS 2 packages "
+        "or build). Given instead: the best run's p99 (the closest to the step's own "
+        "tail on this shared machine) and the share of the "
+        f"{SBC_PERIOD_S * 1000:.0f} ms SBC period (seed-architecture.md, proposal) a step "
+        "takes.",
+    ]
+    return lines
+
+
+def render_replay(data: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 9. Replay: timing at rate 1 and fastest full delivery", ""]
+    timing = data.get("timing_rate_1", {})
+    if not timing:
+        return [*lines, not_measured(REPLAY_JSON, meta)]
+    sweep = data.get("sweep", {})
+    lines += [
+        "`scripts/bench_replay.py`: the player (`hilare.recording.replay.PlayerNode`) and a "
+        "subscriber in one process on its own domain. **Timing**: "
+        f"{fmt(timing.get('messages'))} `std_msgs/String` with seeded random recorded "
+        "intervals (5-40 ms) replayed at rate 1; error of each inter-message interval against "
+        "the recorded one, at the player's publish call and at the subscriber. **Noise "
+        "floor**: a plain Python thread (`threading.Condition.wait`, no ROS, no MCAP) waiting "
+        "for the same deadlines, in the same process right after the replay. Target: median "
+        f"interval error ≤ {REPLAY_TARGET_MEDIAN_MS:g} ms. **Sweep**: "
+        f"{fmt(sweep.get('messages'))} 361-beam `LaserScan` recorded every 10 ms, replayed at "
+        f"rising rates ({fmt(sweep.get('repeats'))} repeats per rate) to a reliable "
+        "keep-last-10 reader (the suite's stream depth) and a keep-last-1000 one.",
+        "",
+        *section_context(data, meta, REPLAY_JSON),
+        "",
+    ]
+    floor = timing.get("noise_floor", {})
+    floor_interval = floor.get("interval_error", {})
+    rows = []
+    for label, stats, targeted in (
+        ("player: publish interval error", timing.get("publish_interval_error") or {}, True),
+        ("subscriber: arrival interval error", timing.get("arrival_interval_error") or {},
+         True),
+        ("noise floor: plain thread, interval error", floor_interval, False),
+        ("noise floor: plain thread, lateness", floor.get("lateness", {}), False),
+    ):
+        rows.append([
+            label, fmt(stats.get("n")), fmt(stats.get("median_ms"), ".3f"),
+            fmt(stats.get("p99_ms"), ".3f"), fmt(stats.get("max_ms"), ".3f"),
+            f"≤ {REPLAY_TARGET_MEDIAN_MS:g}" if targeted else "(reference)",
+            median_verdict(stats.get("median_ms")) if targeted else "-",
+            "-" if not targeted else
+            f"{fmt(ratio(stats.get('median_ms'), floor_interval.get('median_ms')))} / "
+            f"{fmt(ratio(stats.get('p99_ms'), floor_interval.get('p99_ms')))}",
+        ])
+    lines.append(markdown_table(
+        ["measure (rate 1)", "n", "median ms", "p99 ms", "max ms", "target median ms",
+         "PASS/MISS", "ratio to the floor's interval error (median / p99)"], rows))
+    lines += ["", f"Delivered {fmt(timing.get('delivered'))} of {fmt(timing.get('messages'))}; "
+              "publication lateness against the absolute deadlines (relative to the first "
+              "publication), median of the first 10 %: "
+              f"{fmt(timing.get('publish_lateness_first10pct_median_ms'), '.3f')} ms, of the "
+              f"last 10 %: {fmt(timing.get('publish_lateness_last10pct_median_ms'), '.3f')} ms"
+              + (f"; player error: {timing['error']}" if timing.get("error") else "") + "."]
+    n = sweep.get("messages")
+    sweep_rows, summary_rows = [], []
+    for reader, res in sweep.get("readers", {}).items():
+        for row in res.get("rates", []):
+            delivered = row.get("delivered", [])
+            rates = [v for v in row.get("msg_per_s", []) if v is not None]
+            sweep_rows.append([
+                reader, fmt(row.get("rate")), " / ".join(f"{d}/{n}" for d in delivered),
+                " / ".join(f"{w:.3f}" for w in row.get("wall_s", [])),
+                fmt(sum(rates) / len(rates) if rates else None, ".0f"),
+                "yes" if delivered and min(delivered) == n else "**no**",
+            ])
+        top = res.get("top_rate", {})
+        summary_rows.append([
+            reader, res.get("reader_qos", "-"), fmt(res.get("fastest_full_delivery_rate")),
+            fmt(res.get("fastest_rate_below_first_loss")),
+            f"{fmt(top.get('published'))} published, {fmt(top.get('delivered'))} delivered, "
+            f"{fmt(top.get('msg_per_s'), '.0f')} msg/s",
+        ])
+    if sweep_rows:
+        lines += ["", markdown_table(["reader", "rate", "delivered (per repeat)",
+                                      "wall s (per repeat)", "msg/s (mean)", "all delivered"],
+                                     sweep_rows),
+                  "", markdown_table(["reader", "QoS", "fastest full-delivery rate",
+                                      "fastest rate below the first loss",
+                                      f"top rate ({fmt(TOP_REPLAY_RATE, '.0f')})"],
+                                     summary_rows)]
+    pub = timing.get("publish_interval_error") or {}
+    lines += [
+        "",
+        f"**Summary.** At rate 1 the player's median interval error is "
+        f"{fmt(pub.get('median_ms'), '.3f')} ms: **{median_verdict(pub.get('median_ms'))}**; "
+        f"the plain-thread floor's is {fmt(floor_interval.get('median_ms'), '.3f')} ms in the "
+        f"same run (ratio {fmt(ratio(pub.get('median_ms'), floor_interval.get('median_ms')))}"
+        f", p99 {fmt(pub.get('p99_ms'), '.3f')} vs {fmt(floor_interval.get('p99_ms'), '.3f')} "
+        f"ms, ratio {fmt(ratio(pub.get('p99_ms'), floor_interval.get('p99_ms')))}). A p99 "
+        "shared with the floor is the machine's scheduling, not the player's. Fastest "
+        "full-delivery rate: "
+        + ", ".join(f"{r[0]} {r[2]}" for r in summary_rows) + ".",
+    ]
+    return lines
+
+
+TOP_REPLAY_RATE = 100_000.0  # bench_replay.py's TOP_RATE
+
+
+def median_verdict(median_ms: Optional[float]) -> str:
+    if median_ms is None:
+        return "MISS (no data)"
+    return ("PASS" if median_ms <= REPLAY_TARGET_MEDIAN_MS
+            else f"MISS (median {median_ms:.3f} ms)")
+
+
+def timing_paths(data: Any, path: str = "") -> list[tuple[str, JsonDict]]:
+    """Every ``summarize``-shaped dict (``p50_ms`` and ``p99_ms``) in ``data``, by path."""
+    found: list[tuple[str, JsonDict]] = []
+    if isinstance(data, dict):
+        if "p50_ms" in data and "p99_ms" in data:
+            return [(path or "-", data)]
+        for key, value in data.items():
+            if key != "machine":
+                found += timing_paths(value, f"{path}.{key}" if path else str(key))
+    elif isinstance(data, list):
+        for k, value in enumerate(data):
+            label = value.get("name", value.get("bubbles", k)) if isinstance(value, dict) else k
+            found += timing_paths(value, f"{path}[{label}]")
+    return found
+
+
+def render_band(data: JsonDict, meta: JsonDict) -> list[str]:
+    lines = ["", "## 10. Band: band update and Bezier fit", ""]
+    if not data:
+        step = step_of(meta, BAND_JSON)
+        if step.get("note", "").startswith("not run"):
+            return [*lines, f"*Not measured: {step['note']} yet.*"]
+        return [*lines, not_measured(BAND_JSON, meta)]
+    lines += [
+        f"`scripts/bench_band.py`. Targets: band update p99 ≤ {BAND_TARGET_P99_MS:g} ms at "
+        f"{BAND_TARGET_BUBBLES} bubbles, cost linear in the number of bubbles; Bezier fit + "
+        f"time parameterisation ≤ {BAND_BEZIER_TARGET_MS:g} ms.",
+        "",
+        *section_context(data, meta, BAND_JSON),
+        "",
+        markdown_table(["measure", "n", "p50 ms", "p99 ms", "mean ms", "max ms"],
+                       [[path, *timing_cells(stats)] for path, stats in timing_paths(data)]),
+    ]
+    return lines
+
+
 def render(json_dir: Path, meta: JsonDict) -> str:
     ex = read_json(json_dir / EXECUTORS_JSON)
     fw = read_json(json_dir / FRAMEWORK_JSON)
@@ -740,6 +1262,11 @@ def render(json_dir: Path, meta: JsonDict) -> str:
     lines += render_jitter(fw, long_fw, noise, ex, meta)
     lines += render_idle(fw, meta)
     lines += render_models(json_dir)
+    lines += render_avoid(read_json(json_dir / AVOID_JSON), meta)
+    lines += render_pilo(read_json(json_dir / PILO_JSON), meta)
+    lines += render_sbc(read_json(json_dir / SBC_JSON), meta)
+    lines += render_replay(read_json(json_dir / REPLAY_JSON), meta)
+    lines += render_band(read_json(json_dir / BAND_JSON), meta)
     return "\n".join(lines) + "\n"
 
 
@@ -774,7 +1301,17 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--note", default="", help="a remark on the run, printed in the header")
     p.add_argument("--render-only", action="store_true",
                    help="do not measure: re-render from the JSON in --json-dir")
+    p.add_argument("--only", default=",".join(GROUPS), metavar="GROUP[,GROUP...]",
+                   help="run only these steps, keep the other JSON as it is: "
+                        + ", ".join(GROUPS) + " (jitter = the official jitter run with its "
+                        f"noise floor; {MAKE_MODULES} runs {','.join(MODULE_GROUPS)})")
     args = p.parse_args(argv)
+    names = [name.strip() for name in args.only.split(",") if name.strip()]
+    unknown = [name for name in names if name not in GROUPS]
+    if unknown or not names:
+        p.error(f"--only: unknown step(s) {', '.join(unknown) or '(none given)'}; choose from "
+                + ", ".join(GROUPS))
+    args.only = [name for name in GROUPS if name in names]
     if args.json_dir is None:
         args.json_dir = (args.output.resolve().parent / QUICK_JSON_DIR_NAME if args.quick
                          else DEFAULT_JSON_DIR)
@@ -805,31 +1342,60 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"[report] {args.output} re-rendered from {json_dir}")
         return 0
     json_dir.mkdir(parents=True, exist_ok=True)
-    meta: JsonDict = {
-        "date": dt.datetime.now(dt.UTC).astimezone().isoformat(timespec="seconds"),
+    partial = tuple(args.only) != GROUPS
+    run_info: JsonDict = {
+        "date": now_iso(),
         "machine": machine_info(),
         "git": git_info([args.output.resolve(), json_dir]),
         "quick": args.quick,
         "note": args.note,
         "json_dir_display": rel(json_dir) + "/",
     }
-    for stale in (EXECUTORS_JSON, FRAMEWORK_JSON, LONG_JITTER_JSON, NOISE_JSON):
-        (json_dir / stale).unlink(missing_ok=True)
+    groups = plan(args, json_dir)
+    for _, group in groups:
+        for step in group:
+            (json_dir / step.json_name).unlink(missing_ok=True)
     started = time.monotonic()
     steps: list[Step] = []
     with tempfile.TemporaryDirectory(prefix="bench_report_") as logs, LoadSampler() as sampler:
-        for group in plan(args, json_dir):
+        for _, group in groups:
             run_steps(group, sampler, Path(logs))
             steps += group
-    meta["total_s"] = round(time.monotonic() - started, 1)
-    meta["loadavg_at_end"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    meta["git"]["commit_at_end"] = git("rev-parse", "--short", "HEAD") or "unknown"
-    meta["steps"] = [s.as_json() for s in steps]
+    run_info["total_s"] = round(time.monotonic() - started, 1)
+    run_info["loadavg_at_end"] = loadavg_text()
+    run_info["git"]["commit_at_end"] = git("rev-parse", "--short", "HEAD") or "unknown"
+    meta = merge_meta(read_json(json_dir / META_JSON) if partial else {}, run_info,
+                      [s.as_json() for s in steps], args.only if partial else None)
     (json_dir / META_JSON).write_text(json.dumps(meta, indent=2))
     write_atomic(args.output, render(json_dir, meta))
-    print(f"[report] {rel(args.output)} written in {meta['total_s']:.0f} s; JSON in "
+    print(f"[report] {rel(args.output)} written in {run_info['total_s']:.0f} s; JSON in "
           f"{rel(json_dir)}/")
-    return 0 if all(s.rc == 0 for s in steps) else 1
+    return 0 if all(s.rc == 0 for s in steps if s.script.is_file()) else 1
+
+
+def step_rank(name: str) -> int:
+    """Steps in the order of the report (the jitter group's two steps at its place)."""
+    group = "jitter" if name in ("jitter_long", "noise_long") else name
+    return GROUPS.index(group) if group in GROUPS else len(GROUPS)
+
+
+def merge_meta(saved: JsonDict, run_info: JsonDict, steps: list[JsonDict],
+               only: Optional[Sequence[str]]) -> JsonDict:
+    """The run's metadata. A full run (``only`` None) replaces everything; an ``--only`` run
+    keeps the saved full run's header and the other steps, replaces its own steps and adds
+    itself to ``refreshes`` (dropping earlier refreshes it covers entirely)."""
+    if only is None or not saved:
+        meta = {**run_info, "steps": steps}
+        if only is not None:
+            meta["refreshes"] = [{**run_info, "only": list(only)}]
+        return meta
+    meta = dict(saved)
+    names = {s["name"] for s in steps}
+    merged = [s for s in saved.get("steps", []) if s.get("name") not in names] + steps
+    meta["steps"] = sorted(merged, key=lambda s: step_rank(s.get("name", "")))
+    refreshes = [r for r in saved.get("refreshes", []) if not set(r.get("only", [])) <= set(only)]
+    meta["refreshes"] = [*refreshes, {**run_info, "only": list(only)}]
+    return meta
 
 
 if __name__ == "__main__":
