@@ -31,6 +31,7 @@ import argparse
 import contextlib
 import datetime as dt
 import json
+import math
 import os
 import signal
 import subprocess
@@ -340,8 +341,7 @@ def plan(args: argparse.Namespace, json_dir: Path) -> list[tuple[str, list[Step]
 
 
 def band_args(quick: bool) -> list[str]:
-    """bench_band.py's arguments (none known yet: the script is written by the Band work)."""
-    return []
+    return ["--quick"] if quick else []
 
 
 # --- context of the run -------------------------------------------------------------------------
@@ -885,7 +885,7 @@ def step_of(meta: JsonDict, json_name: str) -> JsonDict:
 def section_context(data: JsonDict, meta: JsonDict, json_name: str) -> list[str]:
     """The command that produced ``json_name``, the machine and the load while it ran."""
     step = step_of(meta, json_name)
-    info = data.get("machine") or meta.get("machine", {})
+    info = {**meta.get("machine", {}), **data.get("machine", {})}
     load = step.get("loadavg_1min", {})
     return [
         f"Command: `{step.get('cmd', '-')}` (rc {fmt(step.get('rc'))}, "
@@ -1215,38 +1215,101 @@ def median_verdict(median_ms: Optional[float]) -> str:
             else f"MISS (median {median_ms:.3f} ms)")
 
 
-def timing_paths(data: Any, path: str = "") -> list[tuple[str, JsonDict]]:
-    """Every ``summarize``-shaped dict (``p50_ms`` and ``p99_ms``) in ``data``, by path."""
-    found: list[tuple[str, JsonDict]] = []
-    if isinstance(data, dict):
-        if "p50_ms" in data and "p99_ms" in data:
-            return [(path or "-", data)]
-        for key, value in data.items():
-            if key != "machine":
-                found += timing_paths(value, f"{path}.{key}" if path else str(key))
-    elif isinstance(data, list):
-        for k, value in enumerate(data):
-            label = value.get("name", value.get("bubbles", k)) if isinstance(value, dict) else k
-            found += timing_paths(value, f"{path}[{label}]")
-    return found
+BAND_METRICS = {"band_update_reeds_shepp": "Reeds-Shepp (R = 0.5 m)",
+                "band_update_diff_drive": "diff-drive (Hilare2 footprint)"}
+BAND_SIZES = (20, 50, 100)
+LINEAR_EXPONENT_MAX = 1.25
+"""Growth counts as linear when p50 grows as n^k with k ≤ this between 20 and 100 bubbles."""
+
+
+def growth_exponent(small: Optional[float], large: Optional[float], n_small: int,
+                    n_large: int) -> Optional[float]:
+    """k in p50 ∝ n^k between two band sizes."""
+    r = ratio(large, small)
+    if r is None or r <= 0.0:
+        return None
+    return math.log(r) / math.log(n_large / n_small)
 
 
 def render_band(data: JsonDict, meta: JsonDict) -> list[str]:
-    lines = ["", "## 10. Band: band update and Bezier fit", ""]
+    lines = ["", "## 10. Band: bubble band update and Bezier fit", ""]
     if not data:
         step = step_of(meta, BAND_JSON)
         if step.get("note", "").startswith("not run"):
             return [*lines, f"*Not measured: {step['note']} yet.*"]
         return [*lines, not_measured(BAND_JSON, meta)]
+    targets = data.get("targets", {})
+    band_target = targets.get("band_update_p99_ms_at_50", BAND_TARGET_P99_MS)
+    bezier_target = targets.get("bezier_per_piece_ms", BAND_BEZIER_TARGET_MS)
     lines += [
-        f"`scripts/bench_band.py`. Targets: band update p99 ≤ {BAND_TARGET_P99_MS:g} ms at "
-        f"{BAND_TARGET_BUBBLES} bubbles, cost linear in the number of bubbles; Bezier fit + "
-        f"time parameterisation ≤ {BAND_BEZIER_TARGET_MS:g} ms.",
+        "`scripts/bench_band.py`: `BubbleBand.update` for bands of 20, 50 and 100 bubbles "
+        "along a straight corridor with crates (centres 1.2 m apart, so that insertion and "
+        "deletion keep the count), with the Reeds-Shepp and the diff-drive metric; "
+        "`approximate_piece` + `parameterize` (3-spline and polynomial time laws, 4- and "
+        "6-point Bezier approximations) of random arcs and segments to rest under Hilare2's "
+        "limits; one committing `ExecutionController.step` on the T7.3 path. "
+        "`time.perf_counter` per call after a warm-up. Targets: band update p99 ≤ "
+        f"{band_target:g} ms at {BAND_TARGET_BUBBLES} bubbles and a linear growth with the "
+        f"number of bubbles (here: p50 ∝ n^k with k ≤ {LINEAR_EXPONENT_MAX:g} from 20 to 100 "
+        f"bubbles); Bezier fit + parameterisation ≤ {bezier_target:g} ms per piece (judged on "
+        "the p99).",
         "",
         *section_context(data, meta, BAND_JSON),
         "",
-        markdown_table(["measure", "n", "p50 ms", "p99 ms", "mean ms", "max ms"],
-                       [[path, *timing_cells(stats)] for path, stats in timing_paths(data)]),
+    ]
+    rows, growth_rows, verdicts = [], [], []
+    for key, label in BAND_METRICS.items():
+        res = data.get(key, {})
+        p50: dict[int, Optional[float]] = {}
+        for n in BAND_SIZES:
+            stats = res.get(str(n), {})
+            p50[n] = stats.get("p50_ms")
+            targeted = n == BAND_TARGET_BUBBLES
+            verdict = p99_verdict(stats.get("p99_ms"), band_target if targeted else None)
+            if targeted:
+                verdicts.append((f"{label} update at {n} bubbles", verdict))
+            rows.append([label, str(n), fmt(stats.get("n")), fmt(stats.get("p50_ms"), ".3f"),
+                         fmt(stats.get("p99_ms"), ".3f"), fmt(stats.get("min_ms"), ".3f"),
+                         fmt(stats.get("bubbles_after")), stats.get("status_after", "-"),
+                         fmt(stats.get("segments")),
+                         f"≤ {band_target:g}" if targeted else "-", verdict])
+        k = growth_exponent(p50[20], p50[100], 20, 100)
+        linear = "MISS (no data)" if k is None else (
+            "PASS" if k <= LINEAR_EXPONENT_MAX else f"MISS (k {k:.2f})")
+        verdicts.append((f"{label} linear growth", linear))
+        growth_rows.append([label, fmt(ratio(p50[50], p50[20]), ".2f"),
+                            fmt(ratio(p50[100], p50[50]), ".2f"), fmt(k, ".2f"), linear])
+    lines += [markdown_table(["metric", "bubbles", "n", "p50 ms", "p99 ms", "min ms",
+                              "bubbles after", "status after", "obstacle segments",
+                              "target p99 ms", "PASS/MISS"], rows),
+              "", markdown_table(["metric", "p50 50/20 (linear: 2.5)",
+                                  "p50 100/50 (linear: 2)", "exponent k (20 → 100)",
+                                  f"linear (k ≤ {LINEAR_EXPONENT_MAX:g})"], growth_rows)]
+    bezier_rows = []
+    for name, stats in data.get("bezier_fit_and_timing_per_piece", {}).items():
+        verdict = p99_verdict(stats.get("p99_ms"), bezier_target)
+        verdicts.append((f"Bezier + timing {name}", verdict))
+        bezier_rows.append([name, fmt(stats.get("n")), fmt(stats.get("p50_ms"), ".3f"),
+                            fmt(stats.get("p99_ms"), ".3f"), fmt(stats.get("min_ms"), ".3f"),
+                            f"≤ {bezier_target:g}", verdict])
+    if bezier_rows:
+        lines += ["", markdown_table(["Bezier approximation + time law, per piece", "n",
+                                      "p50 ms", "p99 ms", "min ms", "target ms",
+                                      "PASS/MISS (p99)"], bezier_rows)]
+    ctrl = data.get("controller_step", {})
+    if ctrl:
+        lines += ["", f"Controller: one committing `ExecutionController.step` (T7.3 path, "
+                  f"look-ahead included): p50 {fmt(ctrl.get('p50_ms'), '.3f')} ms, p99 "
+                  f"{fmt(ctrl.get('p99_ms'), '.3f')} ms over {fmt(ctrl.get('n'))} calls (no "
+                  "target)."]
+    misses = [f"{label}: {v}" for label, v in verdicts if v != "PASS"]
+    lines += [
+        "",
+        f"**Summary.** {len(verdicts) - len(misses)} of {len(verdicts)} targeted rows PASS"
+        + (": " + "; ".join(misses) + "." if misses else ".")
+        + " No peer implementation is compared: none is runnable on this machine (rclpy "
+        "wheels only, no C++ ROS 2 packages or build); given instead: the growth ratios "
+        "between band sizes in the same run, which do not depend on the machine's speed.",
     ]
     return lines
 
