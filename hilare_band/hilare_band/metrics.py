@@ -48,6 +48,10 @@ from hilare_band.pieces import PathPiece, PieceKind, merge_pieces
 FD_STEP = 1e-7
 """Relative step of the finite-difference gradients (times the metric's length scale)."""
 
+NEAREST_FOR_BOUND = 4
+"""Segments (nearest in the Euclidean sense) whose closest point gives the upper bound of
+d_cs that screens the others (the exact search then runs on the survivors only)."""
+
 
 class BubbleMetric(Protocol):
     """What the bubble band needs from a metric."""
@@ -370,10 +374,16 @@ class ReedsSheppMetric:
         witness = np.full((n, 2), np.nan)
         if len(prepared) > 0:
             euclid, closest = point_segment_distances(cfg[:, :2], prepared.starts, prepared.ends)
-            # upper bound: d_cp at each segment's Euclidean closest point
+            # upper bound: d_cp at the Euclidean closest points of the few nearest segments
+            m = euclid.shape[1]
+            near = min(NEAREST_FOR_BOUND, m)
+            idx = np.argpartition(euclid, near - 1, axis=1)[:, :near] if near < m else \
+                np.broadcast_to(np.arange(m), (n, m))
+            rows_n = np.arange(n)[:, None]
+            pts = closest[rows_n, idx]
             cos_t, sin_t = np.cos(cfg[:, 2])[:, None], np.sin(cfg[:, 2])[:, None]
-            dx = closest[..., 0] - cfg[:, 0:1]
-            dy = closest[..., 1] - cfg[:, 1:2]
+            dx = pts[..., 0] - cfg[:, 0:1]
+            dy = pts[..., 1] - cfg[:, 1:2]
             upper = reeds_shepp.point_distance_length(
                 cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy, r
             ).min(axis=1)

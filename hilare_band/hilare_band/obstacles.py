@@ -135,7 +135,7 @@ class ObstacleSet:
             tuple(p for o in sets for p in o.solids),
         )
 
-    def grown(self, radius: float, quad_segs: int = 8) -> ObstacleSet:
+    def grown(self, radius: float, quad_segs: int = 4) -> ObstacleSet:
         """The obstacles grown by ``radius`` [m]: solid polygons whose outline are the segments.
 
         Used for a point-reference metric (the Reeds–Shepp bubbles, §6.2: the bubble radius is

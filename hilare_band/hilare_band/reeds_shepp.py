@@ -212,7 +212,7 @@ def _candidates(
 
     lengths: list[FloatArray] = []
     words: list[NDArray[np.int64]] = []
-    segs: list[FloatArray] = []
+    slots: list[list[FloatArray]] = [[], [], [], [], []]
 
     def rows(result: Formula, count: int) -> Formula:
         ok, t, u, v = result
@@ -223,10 +223,9 @@ def _candidates(
         lengths.append(np.where(ok, total, np.inf))
         words.append(word)
         if want_segments:
-            block = np.zeros((*total.shape, 5))
-            for k, piece in enumerate(pieces):
-                block[..., k] = piece
-            segs.append(block)
+            zero = np.zeros(total.shape)
+            for k in range(5):
+                slots[k].append(pieces[k] if k < len(pieces) else zero)
 
     # CSC (8.1, 8.2)
     for formula, base in ((_lp_sp_lp, 14), (_lp_sp_rp, 12)):
@@ -262,7 +261,10 @@ def _candidates(
         (flip * t, -quarter, flip * u, -quarter, flip * v))
     all_lengths = np.concatenate(lengths, axis=0)
     all_words = np.concatenate(words)
-    all_segs = np.concatenate(segs, axis=0) if want_segments else np.zeros((0, n, 5))
+    all_segs = (
+        np.stack([np.concatenate(slot, axis=0) for slot in slots], axis=-1)
+        if want_segments else np.zeros((0, n, 5))
+    )
     return all_lengths, all_words, all_segs
 
 
