@@ -12,7 +12,9 @@ milliseconds (the machine is a shared VM: judge on the p50, compare ratios withi
    growth about linear (p50 ratio 100/50 ≈ 2).
 2. **Bézier + timing**: :func:`approximate_piece` then :func:`parameterize` (3-spline, p = 0.5;
    and cubic) of random arcs (R = 1, 0.2-1.5 rad, 4- and 6-point) and segments (0.3-3 m), from
-   a random start speed to rest, Hilare2's limits. Target ≤ 1 ms per piece.
+   a random start speed (0-0.2 m/s) to rest, Hilare2's limits; a piece too short to stop from
+   that speed is refused (counted) and timed rest to rest, both calls included. Target ≤ 1 ms
+   per piece.
 3. **controller step**: one committing :meth:`ExecutionController.step` on the digest's T7.3
    path (look-ahead included).
 
@@ -49,6 +51,7 @@ from hilare_band.obstacles import ObstacleSet  # noqa: E402
 from hilare_band.pieces import PathPiece, PieceKind  # noqa: E402
 from hilare_band.timing import (  # noqa: E402
     CurveGeometry,
+    InfeasibleTimingError,
     TimingLaw,
     TimingOptions,
     parameterize,
@@ -148,12 +151,20 @@ def bench_bezier(repeats: int, seed: int = 1) -> dict[str, Any]:
         for law in (TimingLaw.SPLINE3, TimingLaw.POLYNOMIAL):
             options = TimingOptions(law=law)
             samples = []
+            refused = 0
             for piece, v0 in zip(pieces, speeds, strict=True):
                 t0 = time.perf_counter()
                 for curve in approximate_piece(piece, approximation):
-                    parameterize(CurveGeometry(curve), float(v0), 0.0, limits, options)
+                    try:
+                        parameterize(CurveGeometry(curve), float(v0), 0.0, limits, options)
+                    except InfeasibleTimingError:
+                        # too short to stop from v0: the call (search included) still counts,
+                        # then rest to rest
+                        refused += 1
+                        parameterize(CurveGeometry(curve), 0.0, 0.0, limits, options)
                 samples.append(time.perf_counter() - t0)
-            out[f"{approximation.value}_{law.value}"] = summarize(samples)
+            out[f"{approximation.value}_{law.value}"] = {**summarize(samples),
+                                                         "refused_start_speed": refused}
     return out
 
 

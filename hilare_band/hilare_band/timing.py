@@ -274,6 +274,8 @@ def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
         if hi > 1e9:
             raise InfeasibleTimingError("no cubic reaches the end rates")
     for _ in range(100):
+        if hi - lo <= 1e-9 * hi:
+            break
         mid = 0.5 * (lo + hi)
         if extremes(mid)[0] > phi_m:
             lo = mid
