@@ -11,6 +11,11 @@
   <exec_depend>hilare</exec_depend>
   <exec_depend>hilare_msgs</exec_depend>
 
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>
