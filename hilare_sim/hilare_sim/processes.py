@@ -27,7 +27,8 @@ from hilare.testing import RosHarness, fresh_domain_id
 from hilare_sim.scenario_spec import Scenario, module_parameters
 
 EXECUTABLES = {"sim": ("hilare_sim", "sim"), "loco": ("hilare", "loco"), "us": ("hilare", "us"),
-               "laser": ("hilare", "laser"), "us_vir": ("hilare", "us_vir")}
+               "laser": ("hilare", "laser"), "us_vir": ("hilare", "us_vir"),
+               "sbc": ("hilare_sbc", "sbc")}
 DEFAULT_REALTIME_FACTOR = 2.0
 """Fast-mode cap: the modules must keep up with /clock on two cores; at 4x a 50 ms stall of
 the machine already makes Loco see a 0.2 s old odometry and stop (as it must)."""

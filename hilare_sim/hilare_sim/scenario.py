@@ -27,17 +27,20 @@ from hilare.recording.recorder import Recorder
 from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
 from hilare.viz.node import VizNode
-from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
+from hilare_msgs.msg import Reference, RobotPosition, SbcState, Segments, SimTruth, UsEchos
+from hilare_sbc.node import SbcModule
 from hilare_sim.inprocess import InProcessSim
 from hilare_sim.processes import DEFAULT_REALTIME_FACTOR, ProcessRuntime
 from hilare_sim.scenario_spec import Scenario, ScenarioError, Step, module_parameters
 
 MODULES: dict[str, type[GenomModule[Any]]] = {
     "loco": LocoModule, "us": UsModule, "laser": LaserModule, "us_vir": UsVirModule,
+    "sbc": SbcModule,
 }
 POSTER_TYPES: dict[str, Any] = {
     "/loco/position": RobotPosition, "/us/echos": UsEchos, "/us/segments": Segments,
     "/laser/segments": Segments, "/us_vir/echos": UsEchos,
+    "/sbc/ref": Reference, "/sbc/state": SbcState,
 }
 DISCOVERY_TIMEOUT = 10.0  # [s] of wall time for the modules' servers to be seen
 RECORD_DISCOVERY = 0.2  # [s] of simulated time between the recorder's looks at the graph
