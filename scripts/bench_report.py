@@ -8,11 +8,21 @@ Steps (one after the other, so that they do not load the machine for each other)
    (JSON ``executors.json``);
 2. ``bench_framework.py``: the framework against raw rclpy, both executors
    (``framework.json``);
-3. the official jitter run: ``bench_framework.py --executors single --only jitter`` for
+3. ``bench_models.py``: range models, US_VIR, the simulator, ir-sim (``models.json``,
+   ``models.md``);
+4. the official jitter run: ``bench_framework.py --executors single --only jitter`` for
    ``--jitter-seconds`` 600 (``jitter_10min.json``) and, *at the same time*, the machine's
    noise floor, ``bench_executors.py --only jitter --jitter-drivers control.sleep`` for as long
    (``jitter_noise_10min.json``): a plain ``time.sleep`` loop without ROS, which shows how much
-   of the tail the machine adds by itself during the same ten minutes.
+   of the tail the machine adds by itself during the same ten minutes;
+5. the modules' cycle benchmarks, one after the other: ``bench_avoid.py`` (``avoid.json``),
+   ``bench_pilo.py`` (``pilo.json``), ``bench_sbc.py`` (``sbc.json``), ``bench_replay.py``
+   (``replay.json``), ``bench_band.py`` (``band.json``; recorded as not run while the script
+   does not exist). Scripts without a ``--json`` option have their stdout kept instead.
+
+``--only avoid,pilo,sbc,replay,band`` (``make bench-modules``) runs only the steps named (any
+of executors, framework, models, jitter, avoid, pilo, sbc, replay, band) and keeps the other
+JSON and the header of the last full run; the refresh is recorded in ``report_meta.json``.
 
 The JSON files go to ``--json-dir`` (``benchmarks/`` by default) with ``report_meta.json``
 (machine, commit, load average, runtimes), so that ``--render-only`` re-derives the report
@@ -20,9 +30,10 @@ without measuring again.
 
 Usage::
 
-    scripts/run.sh python scripts/bench_report.py            # full, about 20 min
+    scripts/run.sh python scripts/bench_report.py            # full, about 25 min
     scripts/run.sh python scripts/bench_report.py --quick --output /tmp/BENCHMARKS.quick.md
     scripts/run.sh python scripts/bench_report.py --render-only   # from benchmarks/*.json
+    scripts/run.sh python scripts/bench_report.py --only avoid,pilo,sbc,replay,band
 """
 
 from __future__ import annotations
