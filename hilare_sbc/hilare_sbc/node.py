@@ -51,6 +51,7 @@ from hilare.genom.reports import Report, ReportCatalog, numbered
 from hilare.genom.runtime import run_node
 from hilare.genom.states import ActivityState
 from hilare.models.geometry import Pose2D
+from hilare.models.kinematics import arc_pose
 from hilare.models.robot import load_profile
 from hilare_msgs.action import (
     LocoTrack,
@@ -144,6 +145,9 @@ class SbcConfig(ModuleConfig):
     use_us: bool = param(True, "read /us/echos and /us/segments (stale: STALE_POSTER)")
     reference_max_age: float = param(0.3, "Loco stops when /sbc/ref is older [s]",
                                      min=0.05, max=5.0)
+    latency: float = param(0.025, "delay from /sbc/ref to the wheels [s] (Loco's period, the "
+                           "simulator step): the actions see the pose predicted over it",
+                           min=0.0, max=0.5)
     halt_timeout: float = param(3.0, "wait this long for Loco to brake at the end [s]",
                                 min=0.1, max=30.0)
 
@@ -485,11 +489,12 @@ class SbcModule(GenomModule[SbcConfig]):
         robot = self.position.fresh(cfg.position_timeout, now)
         if robot is None:
             return None, self._stale(self.position, cfg.position_timeout, now)
-        pose = Pose2D(robot.x, robot.y, robot.theta)
-        if not (pose.is_finite and math.isfinite(robot.v) and math.isfinite(robot.w)):
+        measured = Pose2D(robot.x, robot.y, robot.theta)
+        if not (measured.is_finite and math.isfinite(robot.v) and math.isfinite(robot.w)):
             return None, ReportCatalog.STALE_POSTER.with_message(
-                f"{self.position.topic} is not finite ({pose}, v={robot.v}, w={robot.w}): "
+                f"{self.position.topic} is not finite ({measured}, v={robot.v}, w={robot.w}): "
                 f"robot stopped")
+        pose = self.predicted(measured, robot.v, robot.w, self.position.age(now))
         readers: list[tuple[str, PosterReader[Any]]] = []
         if cfg.use_us:
             readers += [("sonar", self.echos), ("sonar_segments", self.us_segments)]
@@ -512,6 +517,19 @@ class SbcModule(GenomModule[SbcConfig]):
                 self._reject(f"{reader.topic} rejected: {exc}")
         return Observation(pose, robot.v, robot.w, seen.get("sonar"), seen.get("laser"),
                            seen.get("sonar_segments")), None
+
+    def predicted(self, measured: Pose2D, v: float, w: float, age: float) -> Pose2D:
+        """Where the robot is when the set-point computed now reaches the wheels.
+
+        The actions' braking laws assume their command acts at once on the pose they read
+        (the harness's loop); through ROS the position is ``age`` old and the set-point acts
+        ``latency`` later, a loop delay near one period that makes a free-space turn cycle
+        around its goal. The pose is advanced along the kinematics (eq. 3.7) at the measured
+        speeds over ``age``, then at the last set-point over ``latency`` (a Smith predictor).
+        """
+        age = min(max(age, 0.0), self.config.position_timeout)
+        return arc_pose(arc_pose(measured, v, w, age), self.v_sent, self.w_sent,
+                        self.config.latency)
 
     # ----------------------------------------------------------------- validation
     def _single_validator(self, kind: str) -> Callable[[Any], Optional[str]]:

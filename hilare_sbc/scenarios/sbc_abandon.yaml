@@ -24,5 +24,5 @@ script:
 expect:
   no_collision: true
   min_clearance: 0.2
-  # 5 s at up to 0.3 m/s along the wall, then the damping stop: well before the corner
-  end_pose: {x: 1.5, y: 0.64, tolerance: 0.8}
+  # 5 s accelerating to 0.3 m/s along the wall, then the damping stop (about 0.15 m)
+  end_pose: {x: 1.46, y: 0.64, tolerance: 0.15}
