@@ -224,6 +224,15 @@ def test_an_abandoned_plan_stops_the_robot() -> None:
     assert aborted.report == "ABORTED" and "SBC_WALL_FOLLOW" in aborted.detail
 
 
+def test_an_error_suspends_the_plan_and_resume_goes_on_after_it() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "sbc_suspend_resume.yaml"))
+    assert result.passed, result.report()
+    assert _replies(result, 0) == [("SBC_MOVE", "OK"), ("SBC_PARALLELIZE", "NO_WALL")]
+    assert "no wall on the LEFT side; plan suspended" in result.steps[0].detail
+    # resumed after the failed action 1: its action 2, then the appended action 3
+    assert re.findall(r"(\d+) SBC_TURN OK", result.steps[2].detail) == ["2", "3"]
+
+
 def _runtime(modules: list[str], start: tuple[float, float, float]) -> InProcessRuntime:
     return InProcessRuntime(load_scenario({
         "name": "sbc_probe", "world": str(SCENARIOS / "worlds" / "sbc_block.yaml"),
@@ -261,7 +270,7 @@ def test_plan_feedback_and_the_stop_request_brake_to_rest() -> None:
         progress = [f for f in plan.feedback if f.action]  # the first is the intermediate reply
         indexes = [f.index for f in progress]
         assert indexes == sorted(indexes) and indexes[0] == 0
-        assert [f.action for f in progress if f.index == 1][0] == "SBC_WALL_FOLLOW"
+        assert next(f.action for f in progress if f.index == 1) == "SBC_WALL_FOLLOW"
         assert {f.action for f in progress} == {"SBC_MOVE", "SBC_WALL_FOLLOW"}
         assert {"STRAIGHT_1", "FOLLOW", "STOPPING"} <= {f.phase for f in progress}
         assert truth.value is not None
