@@ -7,7 +7,7 @@ LINT_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc 
 TYPE_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc \
               hilare_band/hilare_band hilare_sim/hilare_sim
 
-.PHONY: setup demo test lint typecheck unit bench bench-quick bench-modules clean
+.PHONY: setup demo test lint typecheck unit scenarios bench bench-quick bench-modules clean
 
 setup:
 	@scripts/setup.sh
@@ -27,6 +27,10 @@ unit: setup
 	@$(RUN) python -m pytest
 
 test: setup lint typecheck unit
+
+# The long simulated-sensor scenario runs that `make test` leaves out (several minutes).
+scenarios: setup
+	@$(RUN) python -m pytest -m scenario
 
 # Benchmarks regenerate BENCHMARKS.md (see its header for what each row measures).
 bench: setup

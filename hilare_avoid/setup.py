@@ -12,6 +12,9 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{PACKAGE}/scenarios/worlds", glob("scenarios/worlds/*.yaml")),
+        (f"share/{PACKAGE}/scenarios/open", glob("scenarios/open/*")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -19,5 +22,5 @@ setup(
     maintainer_email="hilare2@example.org",
     description="Avoid: rotational potential field, RtCam and RtPtCam (thesis ch. 1-2).",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["avoid = hilare_avoid.node:main"]},
 )

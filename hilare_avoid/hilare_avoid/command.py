@@ -27,6 +27,7 @@ import math
 from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hilare.models.geometry import FloatArray
 from hilare.models.kinematics import LimitsLike, saturate
@@ -105,11 +106,23 @@ def free_travel(
     return best
 
 
-def braking_speed_cap(free_distance: float, a_max: float, d_stop: float) -> float:
-    """``√(2 a_max max(0, d_front − d_stop))``: the highest speed that can stop in time."""
+def stoppable_speed(decel: ArrayLike, gap: ArrayLike, latency: float) -> FloatArray:
+    """The highest speed ``s`` with ``s·L + s²/(2 ā) ≤ gap``: braking at ``ā`` that starts
+    ``L`` seconds late still stops within ``gap`` (``√(2 ā gap)`` when ``L = 0``)."""
+    a = np.asarray(decel, dtype=np.float64)
+    g = np.maximum(np.asarray(gap, dtype=np.float64), 0.0)
+    if latency <= 0.0:
+        return np.sqrt(2.0 * a * g)
+    return np.sqrt((a * latency) ** 2 + 2.0 * a * g) - a * latency
+
+
+def braking_speed_cap(free_distance: float, a_max: float, d_stop: float,
+                      latency: float = 0.0) -> float:
+    """The highest speed that can stop before ``d_front − d_stop`` (prototype finding 6):
+    ``√(2 a_max max(0, d_front − d_stop))`` for an immediate reaction, less with a delay."""
     if math.isinf(free_distance):
         return math.inf
-    return math.sqrt(2.0 * a_max * max(0.0, free_distance - d_stop))
+    return float(stoppable_speed(a_max, free_distance - d_stop, latency))
 
 
 def closing_constraints(
@@ -119,6 +132,7 @@ def closing_constraints(
     limits: LimitsLike,
     d_stop: float,
     braking_share: float = 0.5,
+    latency: float = 0.0,
 ) -> tuple[FloatArray, FloatArray]:
     """Half-planes ``A (v, ω) ≤ c`` keeping every body point able to stop before its obstacle.
 
@@ -128,7 +142,8 @@ def closing_constraints(
     ``(v − ω c_y, ω c_x)``, so its closing speed on an obstacle with normal ``n`` (obstacle →
     robot) is ``s = a v + b ω`` with ``a = −n_x``, ``b = n_x c_y − n_y c_x``. Braking can reduce
     ``s`` at ``ā = share·(|a| a_max + |b| α_max)`` (``share`` < 1 because v and ω also have to
-    stop together), so requiring ``s ≤ √(2 ā (gap − d_stop))`` lets the point stop in time.
+    stop together), so requiring ``s ≤ √(2 ā (gap − d_stop))`` lets the point stop in time
+    (less when braking starts ``latency`` seconds late, :func:`stoppable_speed`).
     For a pure translation toward a point ahead (share 1) this is ``v ≤ √(2 a_max gap)``.
 
     Returns:
@@ -137,7 +152,7 @@ def closing_constraints(
     a = -normals[:, 0]
     b = normals[:, 0] * contacts[:, 1] - normals[:, 1] * contacts[:, 0]
     decel = braking_share * (np.abs(a) * limits.a_max + np.abs(b) * limits.alpha_max)
-    bound = np.sqrt(2.0 * decel * np.maximum(gaps - d_stop, 0.0))
+    bound = stoppable_speed(decel, gaps - d_stop, latency)
     return np.column_stack((a, b)), bound
 
 

@@ -24,7 +24,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from hilare.loco.core import TrackingGains, tracking_command
-from hilare.models import collision, kinematics
+from hilare.models import kinematics
+from hilare.models.collision import clearance
 from hilare.models.geometry import FloatArray, Pose2D, wrap_angle
 from hilare.models.robot import RobotProfile
 from hilare.models.world import Obstacle, World
@@ -195,7 +196,7 @@ def run_rtcam(
     limits = profile.limits
     poses = [start.as_array()]
     outputs: list[AvoidOutput] = []
-    min_clear = collision.clearance(profile, start, w)
+    min_clear = clearance(profile, start, w)
     collided = min_clear <= 0.0
     status = "RUNNING"
     t = 0.0
@@ -210,7 +211,7 @@ def run_rtcam(
         state = kinematics.step(state, out.v, out.w, dt, limits)
         t += dt
         poses.append(state.pose.as_array())
-        clear = collision.clearance(profile, state.pose, w, t)
+        clear = clearance(profile, state.pose, w, t)
         min_clear = min(min_clear, clear)
         collided = clear <= 0.0
     if collided:
@@ -508,7 +509,7 @@ def run_rtptcam(
     poses = [true_start.as_array()]
     outputs: list[AvoidOutput] = []
     states: list[str] = []
-    min_clear = collision.clearance(profile, true_start, w)
+    min_clear = clearance(profile, true_start, w)
     collided = min_clear <= 0.0
     status = "RUNNING"
     t = 0.0
@@ -544,7 +545,7 @@ def run_rtptcam(
         state = kinematics.step(state, v_cmd, w_cmd, dt, limits)
         t = now
         poses.append(state.pose.as_array())
-        clear = collision.clearance(profile, state.pose, w, t)
+        clear = clearance(profile, state.pose, w, t)
         min_clear = min(min_clear, clear)
         collided = clear <= 0.0
     if collided:

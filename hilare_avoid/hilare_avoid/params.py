@@ -30,7 +30,7 @@ _POSITIVE = (
 )
 _NON_NEGATIVE = (
     "kappa_tau", "eps_oc_rate", "l_i", "kappa_tau_track", "control_point", "k_v", "d_stop",
-    "braking_band_margin", "track_heading_weight", "phi_tie_band",
+    "reaction_time", "braking_band_margin", "track_heading_weight", "phi_tie_band",
 )
 
 
@@ -97,6 +97,9 @@ class AvoidParams:
     goal_tolerance: float = 0.05  # [m]
     braking_cap: bool = True    # |v| ≤ sqrt(2 a_max (d_front − d_stop)) (prototype finding 6)
     d_stop: float = 0.05        # [m] distance kept when braking to rest
+    reaction_time: float = 0.15  # [s] command-to-wheels delay the braking must allow for: one
+    #                              Avoid period, Loco's period and the odometry age (0: the
+    #                              ideal loop of the oracle harness would need none)
     braking_band_margin: float = 0.05  # [m] lateral widening of the swept band for d_front
     k_v: float = 0.0            # damping −k_v q̇ (eq. 1.7, Annex C.2)
     d_floor: float = 1e-3       # [m] distance floor of the barrier (keeps 1/d finite)

@@ -264,12 +264,14 @@ class ForceField:
             v_out, w_out = command.saturated_command(v_cmd, w_cmd, v, w, dt, lim)
             return v_out, w_out, math.inf
         constraints = command.closing_constraints(
-            rep.contacts, rep.normals, rep.gaps, lim, self.params.d_stop
+            rep.contacts, rep.normals, rep.gaps, lim, self.params.d_stop,
+            latency=self.params.reaction_time,
         )
         box = command.reachable_box(v, w, dt, lim)
         v_safe, w_safe = command.safe_command(v_cmd, w_cmd, constraints, lim, box)
         free = rep.free_travel(v_safe >= 0.0)
-        v_cap = command.braking_speed_cap(free, lim.a_max, self.params.d_stop)
+        v_cap = command.braking_speed_cap(free, lim.a_max, self.params.d_stop,
+                                          self.params.reaction_time)
         v_out, w_out = command.saturated_command(v_safe, w_safe, v, w, dt, lim, v_cap)
         return v_out, w_out, v_cap
 

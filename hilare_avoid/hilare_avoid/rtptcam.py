@@ -459,6 +459,17 @@ class RtPtCam:
             at_end = reference.last
             finished = buf.last_received and reference.last
             goal_reached = finished and to_end <= p.goal_tolerance
+            if finished and not goal_reached:
+                # the stream has ended away from the robot (a tracking error left over): a pose
+                # tracker cannot remove a lateral offset to a still reference, so the last
+                # metres are the force law's, whose control point converges (Annex C.1)
+                target, at_end = self._attraction(None, 0.0)
+                v_out, w_out, force_world, v_cap = self.field.command(
+                    pose, v, w, target, rep, dt, p.kappa_tau_track
+                )
+                reference = None
+                q = self.field.control_point(pose)
+                goal_reached = math.hypot(q[0] - target[0], q[1] - target[1]) <= p.goal_tolerance
         else:
             if new_state == AVOIDANCE:
                 projection = self._project_avoidance(pose, v)
@@ -483,7 +494,8 @@ class RtPtCam:
 
         near_goal = goal_reached or (buf.last_received and to_end <= p.goal_tolerance)
         well = self.detector.update(
-            now, v, dt, pose, suppress=(new_state == NOMINAL or near_goal)
+            now, v, dt, pose,
+            suppress=(new_state == NOMINAL and reference is not None) or near_goal,
         )
         if goal_reached:
             self._status = GOAL

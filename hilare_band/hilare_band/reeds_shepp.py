@@ -248,11 +248,11 @@ def _candidates(
     lsl = rows(_lp_rm_sm_lm(x8, y8, p8), 8)
     lsr = rows(_lp_rm_sm_rm(x8, y8, p8), 8)
     for result, base in ((lsl, 4), (lsr, 8)):
-        ok, t, u, v = (a[:4] for a in result)
+        ok, t, u, v = result[0][:4], result[1][:4], result[2][:4], result[3][:4]
         add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
             (flip * t, -quarter, flip * u, flip * v))
     for result, base in ((lsl, 6), (lsr, 10)):
-        ok, t, u, v = (a[4:] for a in result)
+        ok, t, u, v = result[0][4:], result[1][4:], result[2][4:], result[3][4:]
         add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
             (flip * v, flip * u, -quarter, flip * t))
     # CCSCC (8.11) with two fixed quarter turns

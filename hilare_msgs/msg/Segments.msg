@@ -3,7 +3,8 @@
 # `acquired` tells when the underlying measures were taken.
 std_msgs/Header header            # frame_id: "base_link"
 builtin_interfaces/Time acquired  # time of the acquisition the segments come from
-hilare_msgs/RobotPosition robot   # robot position at acquisition (odom frame)
+hilare_msgs/RobotPosition robot   # robot position (odom) the segments are expressed at: at
+                                  # acquisition, or the current one when re-expressed (Laser)
 hilare_msgs/Segment2D[] segments
 float32[] point_x                 # leftover point obstacles in base_link [m]
 float32[] point_y

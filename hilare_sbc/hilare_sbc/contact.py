@@ -181,9 +181,9 @@ class MoveToContactAction(Action):
         task = percept.segments[entering]
         if task.shape[0]:
             # the same wall seen by another sensor may lie beyond this view of it
-            u = segment_directions(task)
-            task = np.stack([task[:, 0] - TASK_EXTENSION * u, task[:, 1] + TASK_EXTENSION * u],
-                            axis=1)
+            along = segment_directions(task)
+            task = np.stack([task[:, 0] - TASK_EXTENSION * along,
+                             task[:, 1] + TASK_EXTENSION * along], axis=1)
         keep_seg, keep_pt = task_object_masks(percept, list(task), self.tunables.perception)
         keep_seg &= ~entering
         if percept.points.shape[0]:

@@ -9,6 +9,7 @@ module miss a period.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterable
 from typing import Any, Optional, TypeVar
 
@@ -16,9 +17,10 @@ from rclpy.executors import TimeoutException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.task import Future
+from sensor_msgs.msg import LaserScan, Range
 
 from hilare.testing import RosHarness
-from hilare_sim.node import SimNode
+from hilare_sim.node import SENSOR_QOS, SONAR_QOS, SimNode
 
 NodeT = TypeVar("NodeT", bound=Node)
 MAX_CALLBACKS_PER_STEP = 500
@@ -30,6 +32,12 @@ SENSOR_DELIVERY_WAIT = 0.005
 """[s] the same after a step that published sensor data: a sonar cycle is 32 messages, which
 rclpy takes about 7 ms to deliver and process here, arriving with gaps of over a
 millisecond."""
+DELIVERY_POLL = 0.001
+"""[s] wait of one poll while awaiting delivery."""
+DELIVERY_TIMEOUT = 0.5
+"""[s] of wall time a step waits at most for its sensor messages to reach the delivery probe.
+On a loaded machine DDS delivery can take far longer than the idle wait above; without this
+bound the simulation outran its sensor streams and modules rightly stopped on stale data."""
 
 
 class InProcessSim:
@@ -46,6 +54,13 @@ class InProcessSim:
                                             parameter_overrides=params))
         self.sim.step_externally()
         self.executive = self.add(lambda **kw: Node("executive", **kw))
+        # delivery probe: raw (undeserialised) readers of the sensor streams, in the same
+        # participant as the modules' readers, so their arrival tells delivery has happened
+        self.probe_received = 0
+        self.probe_late_steps = 0
+        for msg_type, topic, qos in ((Range, "/sonar", SONAR_QOS), (LaserScan, "/scan",
+                                                                    SENSOR_QOS)):
+            self.executive.create_subscription(msg_type, topic, self._probe, qos, raw=True)
 
     @property
     def context(self) -> Any:
@@ -78,11 +93,39 @@ class InProcessSim:
                 raise exception
         return MAX_CALLBACKS_PER_STEP
 
+    def _probe(self, _data: bytes) -> None:
+        self.probe_received += 1
+
+    def _await_delivery(self, target: int) -> None:
+        """Run callbacks until the probe has seen ``target`` sensor messages (bounded)."""
+        executor = self.harness.executor
+        deadline = time.monotonic() + DELIVERY_TIMEOUT
+        while self.probe_received < target:
+            if time.monotonic() >= deadline:
+                self.probe_late_steps += 1
+                self.probe_received = target  # count them as delivered from now on
+                return
+            try:
+                # a constant timeout: rclpy restarts its callback generator whenever the
+                # arguments change, and a restarted one re-runs pending action coroutines
+                # first and never reaches the subscriptions
+                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=DELIVERY_POLL)
+            except TimeoutException:
+                continue
+            handler()
+            exception = handler.exception()
+            if exception is not None:
+                raise exception
+
     def step(self, steps: int = 1) -> None:
         """Advance the simulation by ``steps`` physics steps, letting every node react."""
         for _ in range(steps):
-            sent = self.sim.advance()
-            self.spin_idle(SENSOR_DELIVERY_WAIT if sent else DELIVERY_WAIT)
+            target = self.probe_received + self.sim.advance()
+            if target > self.probe_received:
+                self._await_delivery(target)
+                self.spin_idle(SENSOR_DELIVERY_WAIT)
+            else:
+                self.spin_idle(DELIVERY_WAIT)
 
     def run_for(self, seconds: float) -> None:
         """Advance by ``seconds`` of simulated time."""

@@ -7,6 +7,7 @@ checks every expectation and prints a report; the exit code is non-zero on any f
 
 from __future__ import annotations
 
+import importlib
 import math
 import time
 from collections.abc import Callable
@@ -23,11 +24,21 @@ from hilare.genom.poster import STREAM_QOS, PosterReader
 from hilare.laser.node import LaserModule
 from hilare.loco.node import LocoModule
 from hilare.models.geometry import wrap_angle
+from hilare.pilo.node import PiloModule
 from hilare.recording.recorder import Recorder
 from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
 from hilare.viz.node import VizNode
-from hilare_msgs.msg import Reference, RobotPosition, SbcState, Segments, SimTruth, UsEchos
+from hilare_avoid.node import AvoidModule
+from hilare_msgs.msg import (
+    AvoidState,
+    Reference,
+    RobotPosition,
+    SbcState,
+    Segments,
+    SimTruth,
+    UsEchos,
+)
 from hilare_sbc.node import SbcModule
 from hilare_sim.inprocess import InProcessSim
 from hilare_sim.processes import DEFAULT_REALTIME_FACTOR, ProcessRuntime
@@ -35,11 +46,13 @@ from hilare_sim.scenario_spec import Scenario, ScenarioError, Step, module_param
 
 MODULES: dict[str, type[GenomModule[Any]]] = {
     "loco": LocoModule, "us": UsModule, "laser": LaserModule, "us_vir": UsVirModule,
+    "avoid": AvoidModule, "pilo": PiloModule,
     "sbc": SbcModule,
 }
 POSTER_TYPES: dict[str, Any] = {
     "/loco/position": RobotPosition, "/us/echos": UsEchos, "/us/segments": Segments,
-    "/laser/segments": Segments, "/us_vir/echos": UsEchos,
+    "/laser/segments": Segments, "/us_vir/echos": UsEchos, "/avoid/ref": Reference,
+    "/avoid/state": AvoidState, "/avoid/segments": Segments, "/pilo/ref": Reference,
     "/sbc/ref": Reference, "/sbc/state": SbcState,
 }
 DISCOVERY_TIMEOUT = 10.0  # [s] of wall time for the modules' servers to be seen
@@ -105,16 +118,32 @@ class ScenarioResult:
 
 
 def _coerce(msg_type: Any, args: dict[str, Any]) -> Any:
-    """A message of ``msg_type`` from YAML values (ints where floats are expected...)."""
+    """A message of ``msg_type`` from YAML values (ints where floats are expected, nested
+    messages and sequences of messages as mappings and lists of mappings)."""
+    if not isinstance(args, dict):
+        raise ScenarioError(f"{msg_type.__name__} needs a mapping of fields, got {args!r}")
     fields = msg_type.get_fields_and_field_types()
     unknown = sorted(set(args) - set(fields))
     if unknown:
         raise ScenarioError(f"{msg_type.__name__} has no field(s) {', '.join(unknown)}; "
                             f"fields: {', '.join(fields)}")
+    slot_types = dict(zip(fields, msg_type.SLOT_TYPES, strict=True))
     values: dict[str, Any] = {}
     for name, given in args.items():
         kind = fields[name]
-        if kind in ("double", "float") and isinstance(given, int) and not isinstance(given, bool):
+        slot = slot_types[name]
+        nested: Any = getattr(slot, "value_type", slot)  # a sequence's element type
+        if hasattr(nested, "namespaces") and hasattr(nested, "name"):  # a message type
+            element = getattr(importlib.import_module(".".join(nested.namespaces)),
+                              nested.name)
+            if nested is slot:
+                values[name] = _coerce(element, given)
+            else:
+                if not isinstance(given, list):
+                    raise ScenarioError(f"{msg_type.__name__}.{name} needs a list")
+                values[name] = [_coerce(element, item) for item in given]
+        elif kind in ("double", "float") and isinstance(given, int) and not isinstance(given,
+                                                                                      bool):
             values[name] = float(given)
         else:
             values[name] = given

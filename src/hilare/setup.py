@@ -28,6 +28,7 @@ setup(
             "us = hilare.us.node:main",
             "laser = hilare.laser.node:main",
             "us_vir = hilare.us_vir.node:main",
+            "pilo = hilare.pilo.node:main",
             "viz = hilare.viz.node:main",
             "hilare = hilare.cli:main",
         ],

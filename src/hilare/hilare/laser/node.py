@@ -138,8 +138,11 @@ class LaserModule(GenomModule[LaserConfig]):
         out = Segments()
         out.header.frame_id = "base_link"
         out.acquired = Time(nanoseconds=round(stored.stamp * 1e9)).to_msg()
-        if stored.robot is not None:
-            out.robot = stored.robot
+        # the pose the segments are expressed at: the current one once re-expressed
+        expressed_at = now_robot if (stored.robot is not None and now_robot is not None) \
+            else stored.robot
+        if expressed_at is not None:
+            out.robot = expressed_at
         for (x1, y1), (x2, y2) in segments:
             out.segments.append(Segment2D(
                 x1=float(x1), y1=float(y1), x2=float(x2), y2=float(y2),
