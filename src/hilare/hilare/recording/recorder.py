@@ -23,7 +23,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
-from hilare.recording.schema import SCHEMA_ENCODING, SchemaError, message_definition
+from hilare.recording.schema import ACTION_PART, SCHEMA_ENCODING, SchemaError, message_definition
 
 COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
                 "lz4": CompressionType.LZ4}
@@ -37,10 +37,15 @@ class RecordingError(Exception):
 
 
 def message_class(type_name: str) -> Any:
-    """The Python class of ``pkg/msg/Type``."""
+    """The Python class of ``pkg/msg/Type`` (or ``pkg/action/Action_FeedbackMessage``, the
+    type of an action's feedback topic)."""
     package, kind, name = type_name.split("/")
     try:
-        return getattr(importlib.import_module(f"{package}.{kind}"), name)
+        module = importlib.import_module(f"{package}.{kind}")
+        action = ACTION_PART.match(name) if kind == "action" else None
+        if action is not None:
+            return getattr(getattr(module, action["action"]).Impl, action["part"])
+        return getattr(module, name)
     except (ImportError, AttributeError) as exc:
         raise SchemaError(f"cannot import message type {type_name}") from exc
 

@@ -30,10 +30,17 @@ class SchemaError(Exception):
     """A message type whose definition cannot be found or parsed."""
 
 
+ACTION_PART = re.compile(r"^(?P<action>.+)_(?P<part>FeedbackMessage|Feedback|Goal|Result)$")
+"""The message types rosidl generates for an action (the feedback topic carries
+``<Action>_FeedbackMessage``: the goal id and the ``<Action>_Feedback``)."""
+
+
 def split_type(type_name: str) -> tuple[str, str]:
-    """``pkg/msg/Type`` or ``pkg/Type`` → (``pkg``, ``Type``)."""
+    """``pkg/msg/Type``, ``pkg/action/Action_FeedbackMessage`` or ``pkg/Type`` → (``pkg``,
+    ``Type``)."""
     parts = type_name.strip().split("/")
-    if len(parts) == 3 and parts[1] == "msg":
+    if len(parts) == 3 and (parts[1] == "msg" or (parts[1] == "action"
+                                                  and ACTION_PART.match(parts[2]))):
         return parts[0], parts[2]
     if len(parts) == 2:
         return parts[0], parts[1]
@@ -48,11 +55,30 @@ def msg_file_text(package: str, name: str) -> str:
     except PackageNotFoundError as exc:
         raise SchemaError(f"package {package!r} is not in the ament index") from exc
     path = os.path.join(share, "msg", f"{name}.msg")
+    action = ACTION_PART.match(name)
+    if action is not None and not os.path.exists(path):
+        return _action_part_text(share, package, action["action"], action["part"])
     try:
         with open(path, encoding="utf-8") as stream:
             return stream.read()
     except OSError as exc:
         raise SchemaError(f"no message definition {package}/{name} ({path})") from exc
+
+
+def _action_part_text(share: str, package: str, action: str, part: str) -> str:
+    """A message of ``share/<package>/action/<action>.action``, as rosidl generates it."""
+    if part == "FeedbackMessage":
+        return f"unique_identifier_msgs/UUID goal_id\n{package}/{action}_Feedback feedback\n"
+    path = os.path.join(share, "action", f"{action}.action")
+    try:
+        with open(path, encoding="utf-8") as stream:
+            sections = re.split(r"^---[ \t]*$", stream.read(), flags=re.MULTILINE)
+    except OSError as exc:
+        raise SchemaError(f"no action definition {package}/{action} ({path})") from exc
+    if len(sections) != 3:
+        raise SchemaError(f"{path}: an action has three parts separated by ---")
+    text = sections[("Goal", "Result", "Feedback").index(part)].strip("\n")
+    return text + "\n" if text else ""
 
 
 def field_types(text: str, package: str) -> list[tuple[str, str]]:
