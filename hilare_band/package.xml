@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>hilare</exec_depend>
   <exec_depend>hilare_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

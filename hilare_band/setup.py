@@ -12,6 +12,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{PACKAGE}/scenarios/worlds", glob("scenarios/worlds/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -19,5 +21,5 @@ setup(
     maintainer_email="hilare2@example.org",
     description="Band: elastic band, nonholonomic bubble band, Bezier execution (thesis ch. 5-7).",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["band = hilare_band.node:main"]},
 )
