@@ -29,7 +29,7 @@ from hilare_sim.scenario_spec import Scenario, module_parameters
 EXECUTABLES = {"sim": ("hilare_sim", "sim"), "loco": ("hilare", "loco"), "us": ("hilare", "us"),
                "laser": ("hilare", "laser"), "us_vir": ("hilare", "us_vir"),
                "pilo": ("hilare", "pilo"), "avoid": ("hilare_avoid", "avoid"),
-               "sbc": ("hilare_sbc", "sbc")}
+               "sbc": ("hilare_sbc", "sbc"), "band": ("hilare_band", "band")}
 DEFAULT_REALTIME_FACTOR = 2.0
 """Fast-mode cap: the modules must keep up with /clock on two cores; at 4x a 50 ms stall of
 the machine already makes Loco see a 0.2 s old odometry and stop (as it must)."""

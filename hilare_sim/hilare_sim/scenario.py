@@ -30,8 +30,10 @@ from hilare.us.node import UsModule
 from hilare.us_vir.node import UsVirModule
 from hilare.viz.node import VizNode
 from hilare_avoid.node import AvoidModule
+from hilare_band.node import BandModule
 from hilare_msgs.msg import (
     AvoidState,
+    BandState,
     Reference,
     RobotPosition,
     SbcState,
@@ -47,13 +49,14 @@ from hilare_sim.scenario_spec import Scenario, ScenarioError, Step, module_param
 MODULES: dict[str, type[GenomModule[Any]]] = {
     "loco": LocoModule, "us": UsModule, "laser": LaserModule, "us_vir": UsVirModule,
     "avoid": AvoidModule, "pilo": PiloModule,
-    "sbc": SbcModule,
+    "sbc": SbcModule, "band": BandModule,
 }
 POSTER_TYPES: dict[str, Any] = {
     "/loco/position": RobotPosition, "/us/echos": UsEchos, "/us/segments": Segments,
     "/laser/segments": Segments, "/us_vir/echos": UsEchos, "/avoid/ref": Reference,
     "/avoid/state": AvoidState, "/avoid/segments": Segments, "/pilo/ref": Reference,
     "/sbc/ref": Reference, "/sbc/state": SbcState,
+    "/band/ref": Reference, "/band/state": BandState,
 }
 DISCOVERY_TIMEOUT = 10.0  # [s] of wall time for the modules' servers to be seen
 RECORD_DISCOVERY = 0.2  # [s] of simulated time between the recorder's looks at the graph

@@ -37,7 +37,7 @@ from typing import Any, Optional, Union
 
 import yaml
 
-KNOWN_MODULES = ("loco", "us", "laser", "us_vir", "avoid", "pilo", "sbc")
+KNOWN_MODULES = ("loco", "us", "laser", "us_vir", "avoid", "pilo", "sbc", "band")
 _TOP = {"name", "description", "world", "profile", "start", "map", "seed", "modules",
         "parameters", "script", "expect"}
 _STEP = {"module", "request", "args", "wait", "timeout", "expect", "id", "sleep", "join"}
