@@ -10,6 +10,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>hilare</exec_depend>
   <exec_depend>hilare_avoid</exec_depend>
+  <exec_depend>hilare_sbc</exec_depend>
+  <exec_depend>hilare_band</exec_depend>
   <exec_depend>hilare_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>

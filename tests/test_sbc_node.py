@@ -200,6 +200,7 @@ def test_contact_parallelize_and_wall_chain_plan() -> None:
                                    ("SBC_WALL_FOLLOW", "OK")]
 
 
+@pytest.mark.scenario  # about 80 s of wall time: `make scenarios`
 @pytest.mark.timeout(300)
 def test_lms_mission_with_a_concatenated_plan() -> None:
     result = run_scenario(load_scenario(SCENARIOS / "sbc_lms.yaml"))

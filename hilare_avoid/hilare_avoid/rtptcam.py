@@ -379,6 +379,13 @@ class RtPtCam:
         at_end = s_target >= end - 1e-9
         return np.array([x + lc * math.cos(theta), y + lc * math.sin(theta)]), at_end
 
+    def _at_end(self, pose: Pose2D, target: FloatArray) -> bool:
+        """The control point on its final target f̄(T') + l_c R(θ_end). The heading is free
+        (only the control point is stabilised, Annex C.1): an end reached off NOMINAL can leave
+        the axle up to l_c sin(Δθ) off the last pose."""
+        q = self.field.control_point(pose)
+        return math.hypot(q[0] - target[0], q[1] - target[1]) <= self.params.goal_tolerance
+
     # -- cycle ----------------------------------------------------------------------------
 
     def step(
@@ -468,8 +475,7 @@ class RtPtCam:
                     pose, v, w, target, rep, dt, p.kappa_tau_track
                 )
                 reference = None
-                q = self.field.control_point(pose)
-                goal_reached = math.hypot(q[0] - target[0], q[1] - target[1]) <= p.goal_tolerance
+                goal_reached = self._at_end(pose, target)
         else:
             if new_state == AVOIDANCE:
                 projection = self._project_avoidance(pose, v)
@@ -485,12 +491,7 @@ class RtPtCam:
                 pose, v, w, target, rep, dt, p.kappa_tau_track
             )
             # at the end the control point heads for f̄(T') + l_c R(θ_end): done when it is there
-            q = self.field.control_point(pose)
-            goal_reached = (
-                buf.last_received
-                and at_end
-                and math.hypot(q[0] - target[0], q[1] - target[1]) <= p.goal_tolerance
-            )
+            goal_reached = buf.last_received and at_end and self._at_end(pose, target)
 
         near_goal = goal_reached or (buf.last_received and to_end <= p.goal_tolerance)
         well = self.detector.update(
