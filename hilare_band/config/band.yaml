@@ -9,7 +9,7 @@
     turning_radius: 0.4          # [m] our choice: Hilare2 follows any curvature
     influence_distance: 1.5      # d_c [m]
     contraction_gain: 0.5        # K_c (digest §6)
-    repulsion_gain: 1.0          # K_r (digest §6)
+    repulsion_gain: 3.0          # K_r (digest: 1.0, which leaves the band BLOCKED at a box)
     heading_gain: 1.0            # K_h, heading-alignment potential (our addition)
     path_spacing: 0.05           # planner path sampling [m]
     blocked_cycles: 60           # updates below R_min before BLOCKED

@@ -84,7 +84,10 @@ class BandConfig(ModuleConfig):
     influence_distance: float = param(1.5, "d_c of the repulsion [m] (> R_min)", min=0.06,
                                       max=10.0)
     contraction_gain: float = param(0.5, "K_c (digest §6)", min=0.0, max=10.0)
-    repulsion_gain: float = param(1.0, "K_r (digest §6)", min=0.0, max=10.0)
+    repulsion_gain: float = param(3.0, "K_r (our choice; the digest's 1.0 leaves a bubble "
+                                  "facing a newly seen box at R_min, held there by the "
+                                  "contraction, and the band BLOCKED: band_room_box)",
+                                  min=0.0, max=10.0)
     heading_gain: float = param(1.0, "K_h of the heading-alignment potential (our addition)",
                                 min=0.0, max=10.0)
     path_spacing: float = param(0.05, "sampling of the planner path at creation [m]",
@@ -108,6 +111,9 @@ class BandConfig(ModuleConfig):
     sensor_timeout: float = param(0.5, "older segments stop the robot [s]", min=0.05, max=5.0)
     use_laser: bool = param(True, "deform against what /laser/segments shows")
     use_us: bool = param(True, "deform against what /us/segments shows")
+    us_faces: str = param("left,rear,right", "robot faces whose sonar segments are used (as "
+                          "in Avoid: a front face fit can join the ends of a passage into a "
+                          "wall across it; the laser covers the front)")
     obstacle_memory: float = param(3.0, "perceived obstacles are kept this long [s] (the "
                                    "laser sees only ahead)", min=0.0, max=600.0)
     tracking_gains: str = param("2.0,8.0,3.0", "k_x, k_y, k_theta of the tracking law")
@@ -146,12 +152,12 @@ def path_to_msg(configs: np.ndarray, stamp: Any, frame: str = "odom") -> Path:
     return msg
 
 
-def segments_to_odom(msg: Segments) -> ObstacleSet:
-    """Segments and points of a sensor poster (base_link at ``msg.robot``) in odom; NaN/inf
-    rows dropped."""
+def segments_to_odom(msg: Segments, labels: Optional[set[str]] = None) -> ObstacleSet:
+    """Segments (those whose label is in ``labels``, all when None) and points of a sensor
+    poster (base_link at ``msg.robot``) in odom; NaN/inf rows dropped."""
     robot = Pose2D(msg.robot.x, msg.robot.y, msg.robot.theta)
-    seg = np.array([[s.x1, s.y1, s.x2, s.y2] for s in msg.segments],
-                   dtype=np.float64).reshape(-1, 4)
+    seg = np.array([[s.x1, s.y1, s.x2, s.y2] for s in msg.segments
+                    if labels is None or s.label in labels], dtype=np.float64).reshape(-1, 4)
     pts = np.column_stack([np.asarray(msg.point_x, dtype=np.float64),
                            np.asarray(msg.point_y, dtype=np.float64)]).reshape(-1, 2)
     seg = seg[np.all(np.isfinite(seg), axis=1)]
@@ -293,8 +299,10 @@ class BandModule(GenomModule[BandConfig]):
         if acquired <= self._last_acquired[name]:
             return
         self._last_acquired[name] = acquired
+        labels = ({f.strip() for f in self.config.us_faces.split(",")} if name == "us"
+                  else None)
         try:
-            obstacles = segments_to_odom(msg)
+            obstacles = segments_to_odom(msg, labels)
         except ValueError:
             self.rejected_measures += 1
             return

@@ -1,0 +1,193 @@
+"""The Band module through ROS: conversions, parameters, and the Band scenarios in the
+simulator with Loco, US and Laser (hilare_band/scenarios).
+
+The scenario files assert every final reply, the end pose and the absence of collision. The
+band, controller and command themselves are tested without ROS in ``hilare_band/test``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.parameter import Parameter
+
+from hilare.genom.client import ModuleClient
+from hilare.genom.module import ConfigError
+from hilare.genom.poster import STREAM_QOS, PosterReader
+from hilare.models.geometry import Pose2D
+from hilare.testing import RosHarness
+from hilare.viz.conversions import band_bubbles
+from hilare_band.node import (
+    BandModule,
+    BandReports,
+    parse_gains,
+    path_from_msg,
+    path_to_msg,
+    segments_to_odom,
+    tracking_command,
+)
+from hilare_msgs.action import BandBuild, BandRun
+from hilare_msgs.msg import BandState, RobotPosition, Segment2D, Segments, SimTruth
+from hilare_sim.scenario import InProcessRuntime, run_scenario
+from hilare_sim.scenario_spec import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "hilare_band" / "scenarios"
+CONFIG = ROOT / "hilare_band" / "config" / "band.yaml"
+
+
+def _path(points: list[tuple[float, float]]) -> PathMsg:
+    msg = PathMsg()
+    for x, y in points:
+        stamped = PoseStamped()
+        stamped.pose.position.x, stamped.pose.position.y = x, y
+        msg.poses.append(stamped)
+    return msg
+
+
+# -- conversions ---------------------------------------------------------------------------
+
+
+def test_a_path_round_trips_with_its_headings() -> None:
+    configs = np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 1.2], [2.0, -1.0, -2.9]])
+    back = path_from_msg(path_to_msg(configs, PathMsg().header.stamp), use_headings=True)
+    assert np.allclose(back, configs)
+    assert path_from_msg(path_to_msg(configs, PathMsg().header.stamp), False).shape == (3, 2)
+
+
+def test_sensor_segments_go_to_odom_and_bad_rows_are_dropped() -> None:
+    msg = Segments(robot=RobotPosition(x=1.0, y=2.0, theta=math.pi / 2))
+    msg.segments = [Segment2D(x1=1.0, y1=0.0, x2=1.0, y2=1.0),
+                    Segment2D(x1=float("nan"), y1=0.0, x2=1.0, y2=1.0)]
+    msg.point_x, msg.point_y = [2.0, float("inf")], [0.0, 0.0]
+    obstacles = segments_to_odom(msg)
+    assert len(obstacles) == 2  # one segment, one point
+    # robot at (1, 2) facing +y: body (1, 0) is odom (1, 3); body (1, 1) is (0, 3)
+    assert np.allclose(obstacles.starts[0], [1.0, 3.0])
+    assert np.allclose(obstacles.ends[0], [0.0, 3.0])
+    assert np.allclose(obstacles.starts[1], [1.0, 4.0])
+
+
+def test_tracking_passes_the_reference_speeds_on_zero_error_and_corrects_a_lag() -> None:
+    gains = (2.0, 8.0, 3.0)
+    v, w = tracking_command(np.array([1.0, 0.0, 0.0]), 0.3, 0.1, Pose2D(1.0, 0.0, 0.0), gains)
+    assert (v, w) == pytest.approx((0.3, 0.1))
+    v_lag, _ = tracking_command(np.array([1.1, 0.0, 0.0]), 0.3, 0.0, Pose2D(1.0, 0.0, 0.0),
+                                gains)
+    assert v_lag == pytest.approx(0.3 + 2.0 * 0.1)
+    _, w_left = tracking_command(np.array([1.0, 0.1, 0.0]), 0.3, 0.0, Pose2D(1.0, 0.0, 0.0),
+                                 gains)
+    assert w_left > 0.0  # the reference is to the left: turn left
+
+
+@pytest.mark.parametrize("text", ["1,2", "1,2,x", "1,2,-3", "1,2,nan"])
+def test_bad_tracking_gains_are_refused_with_a_message(text: str) -> None:
+    with pytest.raises(ValueError, match="tracking_gains"):
+        parse_gains(text)
+
+
+def test_band_reports_are_numbered_in_module_9() -> None:
+    assert BandReports.NO_FEASIBLE_BAND.code >> 16 == 9
+    assert BandReports.BLOCKED.code >> 16 == 9
+    assert BandReports.NO_FEASIBLE_BAND.code != BandReports.BLOCKED.code
+
+
+# -- the node: parameters -------------------------------------------------------------------
+
+
+def test_config_file_loads_and_changes_go_through_validation() -> None:
+    harness = RosHarness(args=["--ros-args", "--params-file", str(CONFIG)])
+    try:
+        node = harness.add(BandModule(context=harness.context))
+        assert node.config.metric == "reeds_shepp" and node.config.period == 0.05
+        assert node.config.influence_distance == 1.5
+        bad = node.set_parameters([Parameter("tracking_gains", value="1,2")])[0]
+        assert not bad.successful and "tracking_gains" in bad.reason
+        good = node.set_parameters([Parameter("contraction_gain", value=0.8)])[0]
+        assert good.successful and node._band_params().contraction_gain == 0.8
+    finally:
+        harness.close()
+
+
+def test_an_unknown_metric_stops_the_node_with_a_message() -> None:
+    harness = RosHarness()
+    try:
+        with pytest.raises(ConfigError, match="metric"):
+            BandModule(context=harness.context,
+                       parameter_overrides=[Parameter("metric", value="dubins")])
+    finally:
+        harness.close()
+
+
+# -- scenarios in the simulator --------------------------------------------------------------
+
+
+@pytest.mark.scenario  # 60 s of simulated time, about 100 s of wall time
+@pytest.mark.timeout(400)
+def test_band_deforms_past_an_unknown_box_and_reaches_the_goal() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "band_room_box.yaml"))
+    assert result.passed, result.report()
+
+
+@pytest.mark.timeout(120)
+def test_bad_paths_are_refused_and_the_robot_does_not_move() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "band_bad_input.yaml"))
+    assert result.passed, result.report()
+    refused = [s for s in result.steps if s.report in ("INVALID_PARAMETER", "NO_FEASIBLE_BAND")]
+    assert len(refused) == 6 and all(s.detail for s in refused)
+    assert "at least 2 poses" in refused[0].detail
+    assert "same point" in refused[1].detail
+    assert "NaN" in refused[2].detail
+    assert "build one first" in refused[3].detail
+    assert "R_min" in refused[5].detail or "obstacle" in refused[5].detail
+
+
+def _runtime(modules: list[str]) -> InProcessRuntime:
+    return InProcessRuntime(load_scenario({
+        "name": "band_probe", "world": str(SCENARIOS / "worlds" / "long_room_box.yaml"),
+        "start": {"x": 2.0, "y": 3.0, "theta": 0.0}, "modules": modules,
+        "script": [{"sleep": 1.0}]}))
+
+
+@pytest.mark.timeout(120)
+def test_build_posts_the_bubbles_and_a_stale_laser_stops_the_run() -> None:
+    runtime = _runtime(["loco", "us", "laser", "band"])
+    try:
+        client = ModuleClient(runtime.executive, "band")
+        truth = PosterReader(runtime.executive, "/sim/truth", SimTruth, qos=STREAM_QOS)
+        state = PosterReader(runtime.executive, "/band/state", BandState)
+        client.action_client("run", BandRun)
+        client.action_client("build", BandBuild)
+        runtime.wait_wall(client.servers_ready, 10.0, "the band servers")
+        runtime.run_for(0.5)
+        # the box is 10 m ahead, beyond the laser: the straight band is feasible so far
+        build = client.send("build", BandBuild, path=_path([(2.0, 3.0), (9.0, 3.0)]))
+        runtime.run_until(build.final, 20.0, "the build reply")
+        built = build.final.result()
+        assert built.report.ok, built.report
+        assert built.result.bubbles >= 2 and built.result.length == pytest.approx(7.0, abs=0.3)
+        runtime.run_for(0.2)
+        assert state.value is not None
+        bubbles = band_bubbles(state.value)
+        assert bubbles is not None
+        centres, radii = bubbles
+        assert centres.shape == (built.result.bubbles, 2) and np.all(radii > 0.0)
+        assert np.allclose(centres[0], [2.0, 3.0]) and np.allclose(centres[-1], [9.0, 3.0])
+        run = client.send("run", BandRun)  # the band just built
+        runtime.run_until(lambda: truth.value is not None and truth.value.v > 0.1, 30.0,
+                          "the robot under way")
+        runtime.run.harness.remove(runtime.modules["laser"])  # /laser/segments ages
+        runtime.run_until(run.final, 10.0, "the final reply")
+        reply = run.final.result()
+        assert reply.report.name == "STALE_POSTER"
+        assert "/laser/segments" in reply.report.message
+        runtime.run_for(2.0)
+        assert truth.value is not None and abs(truth.value.v) < 0.01
+        assert truth.value.collisions == 0
+    finally:
+        runtime.close()
