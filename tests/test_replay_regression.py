@@ -4,8 +4,9 @@ the reference it wrote.
 A Pilo -> Avoid -> Loco run past the T2 wall is recorded (in process, on simulated time).
 Then a fresh Avoid, on the replayed ``/clock``, is asked to track ``/pilo/ref`` while
 ``hilare replay``'s player publishes only the recorded ``/pilo/ref``, ``/loco/position``,
-``/laser/segments`` and ``/us/segments``: no simulator, no Loco, no Pilo. Its ``/avoid/ref`` must match the recorded one, set-point for
-set-point while it passes the stream through, (v, w) while it avoids.
+``/laser/segments`` and ``/us/segments``: no simulator, no Loco, no Pilo. Its ``/avoid/ref``
+must match the recorded one, set-point for set-point while it passes the stream through,
+(v, w) while it avoids.
 """
 
 from __future__ import annotations
