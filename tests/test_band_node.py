@@ -134,6 +134,13 @@ def test_band_deforms_past_an_unknown_box_and_reaches_the_goal() -> None:
     assert result.passed, result.report()
 
 
+@pytest.mark.timeout(200)
+def test_a_box_across_the_line_blocks_the_band_and_the_robot_stops_short() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "band_blocked.yaml"))
+    assert result.passed, result.report()
+    assert "below R_min" in result.steps[0].detail
+
+
 @pytest.mark.timeout(120)
 def test_bad_paths_are_refused_and_the_robot_does_not_move() -> None:
     result = run_scenario(load_scenario(SCENARIOS / "band_bad_input.yaml"))

@@ -1,7 +1,8 @@
 # Band (thesis ch. 6-7, issue 6 "done when"): a planned straight path through a room; a box the
-# planner did not know is seen by the laser and the sonars on the way; the bubble band deforms
-# away from it and the robot executes the band (execution controller and command, §7.3) to the
-# goal without collision.
+# planner did not know blocks it (it intrudes into the path's swept width) and is seen by the
+# laser on the way (9.7 m ahead at the start, beyond the laser's 8 m); the bubble band deforms
+# away from it (about 1.3 m) and the robot executes the band (execution controller and command,
+# §7.3; Loco tracks /band/ref) to the goal without collision.
 name: band_room_box
 description: "Band run along a straight planner path past an unknown box"
 world: worlds/long_room_box.yaml
@@ -21,4 +22,5 @@ script:
     expect: OK
 expect:
   no_collision: true
+  min_clearance: 0.5            # measured 0.92 m
   end_pose: {x: 14.5, y: 3.0, tolerance: 0.15}
