@@ -31,7 +31,7 @@ from hilare_band.node import (
     segments_to_odom,
     tracking_command,
 )
-from hilare_msgs.action import BandBuild, BandRun
+from hilare_msgs.action import BandBuild, BandRun, Stop
 from hilare_msgs.msg import BandState, RobotPosition, Segment2D, Segments, SimTruth
 from hilare_sim.scenario import InProcessRuntime, run_scenario
 from hilare_sim.scenario_spec import load_scenario
@@ -195,6 +195,37 @@ def test_build_posts_the_bubbles_and_a_stale_laser_stops_the_run() -> None:
         assert "/laser/segments" in reply.report.message
         runtime.run_for(2.0)
         assert truth.value is not None and abs(truth.value.v) < 0.01
+        assert truth.value.collisions == 0
+    finally:
+        runtime.close()
+
+
+@pytest.mark.timeout(120)
+def test_stop_interrupts_the_run_and_the_robot_brakes_to_rest() -> None:
+    runtime = _runtime(["loco", "us", "laser", "band"])
+    try:
+        client = ModuleClient(runtime.executive, "band")
+        truth = PosterReader(runtime.executive, "/sim/truth", SimTruth, qos=STREAM_QOS)
+        client.action_client("run", BandRun)
+        client.action_client("stop", Stop)
+        runtime.wait_wall(client.servers_ready, 10.0, "the band servers")
+        runtime.run_for(0.5)
+        run = client.send("run", BandRun, path=_path([(2.0, 3.0), (9.0, 3.0)]))
+        runtime.run_until(lambda: bool(run.feedback) and run.feedback[-1].bubbles > 0
+                          and truth.value is not None and truth.value.v > 0.1, 30.0,
+                          "the robot under way")
+        assert run.feedback[-1].remaining_length > 0.0
+        stop = client.send("stop", Stop)
+        runtime.run_until(stop.final, 10.0, "the stop reply")
+        reply = run.final.result()
+        assert reply.report.name == "INTERRUPTED" and "stop" in reply.report.message
+        assert reply.result.travelled > 0.0 and reply.result.commits > 0
+        assert stop.final.result().report.ok
+        runtime.run_for(1.0)
+        assert truth.value is not None and abs(truth.value.v) < 0.01
+        here = (truth.value.x, truth.value.y)
+        runtime.run_for(1.0)
+        assert math.dist(here, (truth.value.x, truth.value.y)) < 0.005
         assert truth.value.collisions == 0
     finally:
         runtime.close()

@@ -29,6 +29,10 @@ script:
     request: set_tunables
     args: {v_max: -1.0}
     expect: INVALID_PARAMETER
+  - module: band
+    request: set_tunables
+    args: {repulsion_gain: 2.5, v_max: 0.3}
+    expect: OK
   # the laser sees the box 4.2 m ahead: a path ending inside it has no band
   - module: band
     request: run
