@@ -39,10 +39,8 @@ import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.parameter import Parameter
-from rclpy.time import Time
 
 from hilare.genom.activity import Activity
-from hilare.genom.client import ExecHandle, ModuleClient
 from hilare.genom.config import ModuleConfig, param
 from hilare.genom.conversions import report_to_msg, seconds_to_time_msg
 from hilare.genom.module import ConfigError, GenomModule
@@ -50,11 +48,11 @@ from hilare.genom.poster import PosterReader, stamp_seconds
 from hilare.genom.reports import Report, ReportCatalog, numbered
 from hilare.genom.runtime import run_node
 from hilare.genom.states import ActivityState
+from hilare.loco.driver import LocoDriver
 from hilare.models.geometry import Pose2D
 from hilare.models.kinematics import arc_pose
 from hilare.models.robot import load_profile
 from hilare_msgs.action import (
-    LocoTrack,
     SbcArc,
     SbcFollowCorridor,
     SbcMove,
@@ -66,7 +64,6 @@ from hilare_msgs.action import (
     Stop,
 )
 from hilare_msgs.msg import (
-    Reference,
     RobotPosition,
     SbcAction,
     SbcActionReport,
@@ -419,13 +416,10 @@ class SbcModule(GenomModule[SbcConfig]):
         self.us_segments: PosterReader[Segments] = self.add_reader("/us/segments", Segments)
         self.laser_segments: PosterReader[Segments] = self.add_reader("/laser/segments",
                                                                       Segments)
-        self.ref_poster = self.add_poster("ref", Reference)
+        self.driver = LocoDriver(self, self.config.reference_max_age)
         self.state_poster = self.add_poster("state", SbcState)
-        self.loco = ModuleClient(self, "loco")
         self.suspended: Optional[PlanRun] = None
         """The last plan suspended on an error reply (``plan`` with ``resume`` goes on)."""
-        self.v_sent = 0.0
-        self.w_sent = 0.0
         self.add_task("control", self.config.period, permanent=self._permanent)
         for kind, action_type in ACTION_REQUESTS.items():
             self.add_execution_request(
@@ -528,7 +522,7 @@ class SbcModule(GenomModule[SbcConfig]):
         speeds over ``age``, then at the last set-point over ``latency`` (a Smith predictor).
         """
         age = min(max(age, 0.0), self.config.position_timeout)
-        return arc_pose(arc_pose(measured, v, w, age), self.v_sent, self.w_sent,
+        return arc_pose(arc_pose(measured, v, w, age), self.driver.v_sent, self.driver.w_sent,
                         self.config.latency)
 
     # ----------------------------------------------------------------- validation
@@ -684,11 +678,9 @@ class SbcModule(GenomModule[SbcConfig]):
 
     def _halt(self, act: Activity) -> ActivityState:
         """END and INTER: a last zero reference makes Loco brake to rest; wait for its reply."""
-        self._send_ref(0.0, 0.0, last=True)
+        done = self.driver.stopped(act)
         if getattr(act.data, "halt_started", None) is None:
             act.data.halt_started = act.now
-        handle: Optional[ExecHandle] = getattr(act.data, "loco", None)
-        done = handle is None or handle.final.done()
         if done or act.now - act.data.halt_started > self.config.halt_timeout:
             act.output.final_position = self.position.value or RobotPosition()
             self._write_state("", getattr(act.data, "run", None), None)
@@ -752,7 +744,7 @@ class SbcModule(GenomModule[SbcConfig]):
 
     def _write_state(self, request: str, run: Optional[PlanRun], out: Optional[PlanOutput]
                      ) -> None:
-        msg = SbcState(request=request, v=float(self.v_sent), w=float(self.w_sent))
+        msg = SbcState(request=request, v=float(self.driver.v_sent), w=float(self.driver.w_sent))
         msg.header.frame_id = "odom"
         if run is None:
             msg.plan_status = PlanStatus.IDLE.value
@@ -770,25 +762,11 @@ class SbcModule(GenomModule[SbcConfig]):
 
     def _send_ref(self, v: float, w: float, last: bool = False) -> None:
         """Write ``/sbc/ref``: a speed command (``pose_valid`` false) for Loco to track."""
-        self.v_sent, self.w_sent = float(v), float(w)
-        msg = Reference(v=float(v), w=float(w), pose_valid=False, last=last)
-        msg.header.frame_id = "odom"
-        self.ref_poster.write(msg, stamp=Time(nanoseconds=round(self.now_seconds() * 1e9),
-                                              clock_type=self.get_clock().clock_type))
+        self.driver.command(v, w, last)
 
     def _drive(self, act: Activity) -> Optional[Report]:
         """Have Loco track /sbc/ref (once per activity); Loco's failure report, if any."""
-        handle: Optional[ExecHandle] = getattr(act.data, "loco", None)
-        if handle is None:
-            act.data.loco = self.loco.send("track", LocoTrack, poster=self.ref_poster.topic,
-                                           max_age=self.config.reference_max_age)
-            return None
-        if handle.final.done():
-            report = handle.final.result().report
-            if report.ok:
-                report = ReportCatalog.INTERRUPTED.with_message("Loco's track ended")
-            return report.with_message(f"loco: {report.name} {report.message}".strip())
-        return None
+        return self.driver.drive(act)
 
 
 def main(args: Optional[list[str]] = None) -> int:
