@@ -23,7 +23,9 @@
     sensor_timeout: 0.5          # [s]
     use_laser: true
     use_us: true
-    obstacle_memory: 3.0         # perceived obstacles kept [s]
+    obstacle_memory: 1.0         # perceived obstacles kept [s]
+    obstacle_period: 0.25        # band obstacles renewed at most this often [s]
+    path_period: 0.5             # /band/path written this often [s]
     tracking_gains: "2.0,8.0,3.0"  # k_x, k_y, k_theta (Kanayama)
     reference_max_age: 0.3       # [s]
     halt_timeout: 3.0            # [s]

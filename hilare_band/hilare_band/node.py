@@ -114,8 +114,12 @@ class BandConfig(ModuleConfig):
     us_faces: str = param("left,rear,right", "robot faces whose sonar segments are used (as "
                           "in Avoid: a front face fit can join the ends of a passage into a "
                           "wall across it; the laser covers the front)")
-    obstacle_memory: float = param(3.0, "perceived obstacles are kept this long [s] (the "
+    obstacle_memory: float = param(1.0, "perceived obstacles are kept this long [s] (the "
                                    "laser sees only ahead)", min=0.0, max=600.0)
+    obstacle_period: float = param(0.25, "the band's obstacles are renewed at most this often "
+                                   "[s] (growing them costs about 8 ms)", min=0.0, max=5.0)
+    path_period: float = param(0.5, "/band/path is written this often [s]", min=0.01,
+                               max=10.0)
     tracking_gains: str = param("2.0,8.0,3.0", "k_x, k_y, k_theta of the tracking law")
     reference_max_age: float = param(0.3, "Loco stops when /band/ref is older [s]",
                                      min=0.05, max=5.0)
@@ -228,6 +232,8 @@ class BandModule(GenomModule[BandConfig]):
             "laser": deque(), "us": deque()}
         self._last_acquired: dict[str, float] = {"laser": -math.inf, "us": -math.inf}
         self._obstacles_changed = False
+        self._next_obstacles = -math.inf
+        self._next_path = -math.inf
         self.driver = LocoDriver(self, self.config.reference_max_age)
         self.loco = ModuleClient(self, "loco")
         self.state_poster = self.add_poster("state", BandState)
@@ -472,9 +478,10 @@ class BandModule(GenomModule[BandConfig]):
                 f"{stale}: robot stopped"))
         pose = Pose2D(robot.x, robot.y, robot.theta)
         self._account(act, pose)
-        if self._obstacles_changed:
+        if self._obstacles_changed and act.now >= self._next_obstacles - 1e-9:
             band.set_obstacles(self.perceived())
             self._obstacles_changed = False
+            self._next_obstacles = act.now + self.config.obstacle_period
         if act.data.cycles < act.data.total:  # warm-up of a band built by this request
             self._optimise(act, act.data.total)
             self.driver.command(0.0, 0.0)
@@ -610,7 +617,7 @@ class BandModule(GenomModule[BandConfig]):
         msg.header.frame_id = "odom"
         msg.min_radius = math.inf
         band = self.band
-        perceived = self.perceived()
+        perceived = band.obstacles if band is not None else ObstacleSet.empty()
         msg.obstacle_segments = int(np.count_nonzero(
             np.any(perceived.starts != perceived.ends, axis=1)))
         msg.obstacle_points = int(len(perceived) - msg.obstacle_segments)
@@ -625,6 +632,9 @@ class BandModule(GenomModule[BandConfig]):
                                   radius=float(r))
                        for c, r in zip(band.centres, band.radii, strict=True)]
         self.state_poster.write(msg)
+        if now < self._next_path - 1e-9:
+            return
+        self._next_path = now + self.config.path_period
         try:
             curve = sample_path(band.pieces(), 0.1)
         except ValueError:
