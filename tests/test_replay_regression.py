@@ -7,6 +7,12 @@ Then a fresh Avoid, on the replayed ``/clock``, is asked to track ``/pilo/ref`` 
 ``/laser/segments`` and ``/us/segments``: no simulator, no Loco, no Pilo. Its ``/avoid/ref``
 must match the recorded one, set-point for set-point while it passes the stream through,
 (v, w) while it avoids.
+
+Not in ``make test``: the player paces by the wall clock, and on a loaded machine the replayed
+Avoid sees some posters a cycle earlier or later than the original did; its state machine then
+leaves NOMINAL at other cycles (a loaded CI clone: 207 of 440 references agreed, 131 in another
+mode; a quieter run passes). Making it deterministic needs the player stepped by the test, not
+by the wall clock.
 """
 
 from __future__ import annotations
@@ -67,6 +73,7 @@ def _agree(a: Reference, b: Reference) -> bool:
     return abs(a.v - b.v) <= 0.03 and abs(a.w - b.w) <= 0.10
 
 
+@pytest.mark.scenario  # `make scenarios`: see the note below
 @pytest.mark.timeout(400)
 def test_avoid_reproduces_its_recorded_reference_from_replayed_inputs(tmp_path: Path) -> None:
     bag = tmp_path / "run"
