@@ -135,7 +135,7 @@ def test_band_deforms_past_an_unknown_box_and_reaches_the_goal() -> None:
 
 
 @pytest.mark.timeout(200)
-def test_a_box_across_the_line_blocks_the_band_and_the_robot_stops_short() -> None:
+def test_an_unknown_wall_across_the_room_blocks_the_band_and_the_robot_stops_short() -> None:
     result = run_scenario(load_scenario(SCENARIOS / "band_blocked.yaml"))
     assert result.passed, result.report()
     assert "below R_min" in result.steps[0].detail

@@ -12,7 +12,7 @@
     repulsion_gain: 3.0          # K_r (digest: 1.0, which leaves the band BLOCKED at a box)
     heading_gain: 1.0            # K_h, heading-alignment potential (our addition)
     path_spacing: 0.05           # planner path sampling [m]
-    blocked_cycles: 60           # updates below R_min before BLOCKED
+    blocked_cycles: 200          # updates below R_min before BLOCKED (10 s)
     build_cycles: 100            # band updates after creation
     updates_per_step: 10         # band updates per codel step while building
     commit_margin: 1.0           # Δ of §7.3 step 11 [s]
@@ -24,7 +24,7 @@
     use_laser: true
     use_us: true
     obstacle_memory: 1.0         # perceived obstacles kept [s]
-    obstacle_period: 0.25        # band obstacles renewed at most this often [s]
+    obstacle_period: 0.1         # band obstacles renewed at most this often [s] (0.25: BLOCKED)
     path_period: 0.5             # /band/path written this often [s]
     tracking_gains: "2.0,8.0,3.0"  # k_x, k_y, k_theta (Kanayama)
     reference_max_age: 0.3       # [s]

@@ -92,8 +92,10 @@ class BandConfig(ModuleConfig):
                                 min=0.0, max=10.0)
     path_spacing: float = param(0.05, "sampling of the planner path at creation [m]",
                                 min=0.005, max=1.0)
-    blocked_cycles: int = param(60, "updates a bubble below R_min may last before BLOCKED",
-                                min=1, max=10000)
+    blocked_cycles: int = param(200, "updates a bubble below R_min may last before BLOCKED "
+                                "(10 s at 0.05 s: a bubble facing a newly seen box can stay at "
+                                "R_min for several seconds before it slides off)", min=1,
+                                max=10000)
     build_cycles: int = param(100, "band updates after creation (build, run)", min=0,
                               max=10000)
     updates_per_step: int = param(10, "band updates per codel step while building", min=1,
@@ -116,8 +118,9 @@ class BandConfig(ModuleConfig):
                           "wall across it; the laser covers the front)")
     obstacle_memory: float = param(1.0, "perceived obstacles are kept this long [s] (the "
                                    "laser sees only ahead)", min=0.0, max=600.0)
-    obstacle_period: float = param(0.25, "the band's obstacles are renewed at most this often "
-                                   "[s] (growing them costs about 8 ms)", min=0.0, max=5.0)
+    obstacle_period: float = param(0.1, "the band's obstacles are renewed at most this often "
+                                   "[s] (growing them costs about 8 ms; at 0.25 s the band of "
+                                   "band_room_box ends BLOCKED)", min=0.0, max=5.0)
     path_period: float = param(0.5, "/band/path is written this often [s]", min=0.01,
                                max=10.0)
     tracking_gains: str = param("2.0,8.0,3.0", "k_x, k_y, k_theta of the tracking law")
