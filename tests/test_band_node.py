@@ -127,11 +127,13 @@ def test_an_unknown_metric_stops_the_node_with_a_message() -> None:
 # -- scenarios in the simulator --------------------------------------------------------------
 
 
-@pytest.mark.scenario  # 60 s of simulated time, about 100 s of wall time
+@pytest.mark.scenario  # about 60 s of simulated time, 80-100 s of wall time each
 @pytest.mark.timeout(400)
-def test_band_deforms_past_an_unknown_box_and_reaches_the_goal() -> None:
-    result = run_scenario(load_scenario(SCENARIOS / "band_room_box.yaml"))
+@pytest.mark.parametrize("name", ["band_room_box", "band_crate_across"])
+def test_band_deforms_round_an_unknown_box_on_the_path_and_reaches_the_goal(name: str) -> None:
+    result = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
     assert result.passed, result.report()
+    assert result.steps[0].report == "OK"
 
 
 @pytest.mark.timeout(200)
