@@ -1256,9 +1256,11 @@ def render_band(data: JsonDict, meta: JsonDict) -> list[str]:
         "`scripts/bench_band.py`: `BubbleBand.update` for bands of 20, 50 and 100 bubbles "
         "along a straight corridor with crates (centres 1.2 m apart, so that insertion and "
         "deletion keep the count), with the Reeds-Shepp and the diff-drive metric; "
-        "`approximate_piece` + `parameterize` (3-spline and polynomial time laws, 4- and "
-        "6-point Bezier approximations) of random arcs and segments to rest under Hilare2's "
-        "limits; one committing `ExecutionController.step` on the T7.3 path. "
+        "`approximate_piece` + `parameterize` (3-spline, p = 0.5, and cubic polynomial time "
+        "laws; 4- and 6-point Bezier approximations) of random arcs and segments from a random "
+        "start speed to rest under Hilare2's limits (a piece too short to stop from its start "
+        "speed is refused, counted, and timed rest to rest, both calls included); one "
+        "committing `ExecutionController.step` on the T7.3 path. "
         "`time.perf_counter` per call after a warm-up. Targets: band update p99 ≤ "
         f"{band_target:g} ms at {BAND_TARGET_BUBBLES} bubbles and a linear growth with the "
         f"number of bubbles (here: p50 ∝ n^k with k ≤ {LINEAR_EXPONENT_MAX:g} from 20 to 100 "
@@ -1300,13 +1302,18 @@ def render_band(data: JsonDict, meta: JsonDict) -> list[str]:
     for name, stats in data.get("bezier_fit_and_timing_per_piece", {}).items():
         verdict = p99_verdict(stats.get("p99_ms"), bezier_target)
         verdicts.append((f"Bezier + timing {name}", verdict))
-        bezier_rows.append([name, fmt(stats.get("n")), fmt(stats.get("p50_ms"), ".3f"),
+        p50 = stats.get("p50_ms")
+        bezier_rows.append([name, fmt(stats.get("n")), fmt(p50, ".3f"),
                             fmt(stats.get("p99_ms"), ".3f"), fmt(stats.get("min_ms"), ".3f"),
-                            f"≤ {bezier_target:g}", verdict])
+                            fmt(stats.get("refused_start_speed")), f"≤ {bezier_target:g}",
+                            verdict, "-" if p50 is None else
+                            ("PASS" if p50 <= bezier_target else "MISS")])
     if bezier_rows:
         lines += ["", markdown_table(["Bezier approximation + time law, per piece", "n",
-                                      "p50 ms", "p99 ms", "min ms", "target ms",
-                                      "PASS/MISS (p99)"], bezier_rows)]
+                                      "p50 ms", "p99 ms", "min ms",
+                                      "refused start speed (then timed rest to rest)",
+                                      "target ms", "PASS/MISS (p99)", "p50 within"],
+                                     bezier_rows)]
     ctrl = data.get("controller_step", {})
     if ctrl:
         lines += ["", f"Controller: one committing `ExecutionController.step` (T7.3 path, "
