@@ -1201,6 +1201,7 @@ def render_replay(data: JsonDict, meta: JsonDict) -> list[str]:
                                       f"top rate ({fmt(TOP_REPLAY_RATE, '.0f')})"],
                                      summary_rows)]
     pub = timing.get("publish_interval_error") or {}
+    p99_ratio = ratio(pub.get("p99_ms"), floor_interval.get("p99_ms"))
     lines += [
         "",
         f"**Summary.** At rate 1 the player's median interval error is "
@@ -1208,12 +1209,28 @@ def render_replay(data: JsonDict, meta: JsonDict) -> list[str]:
         f"the plain-thread floor's is {fmt(floor_interval.get('median_ms'), '.3f')} ms in the "
         f"same run (ratio {fmt(ratio(pub.get('median_ms'), floor_interval.get('median_ms')))}"
         f", p99 {fmt(pub.get('p99_ms'), '.3f')} vs {fmt(floor_interval.get('p99_ms'), '.3f')} "
-        f"ms, ratio {fmt(ratio(pub.get('p99_ms'), floor_interval.get('p99_ms')))}). A p99 "
-        "shared with the floor is the machine's scheduling, not the player's. Fastest "
+        f"ms, ratio {fmt(p99_ratio)}). " + tail_reading(p99_ratio) + " Fastest "
         "full-delivery rate: "
         + ", ".join(f"{r[0]} {r[2]}" for r in summary_rows) + ".",
     ]
     return lines
+
+
+SHARED_TAIL_RATIO = 1.5
+"""A p99 within this factor of the floor's counts as the machine's own tail."""
+
+
+def tail_reading(p99_ratio: Optional[float]) -> str:
+    """What the player's p99 against the floor's says (the floor runs right after the replay,
+    not at the same time, so the load may differ between the two)."""
+    if p99_ratio is None:
+        return ""
+    if p99_ratio <= SHARED_TAIL_RATIO:
+        return ("The p99 is of the order of the floor's: the tail is the machine's "
+                "scheduling, not the player's.")
+    return (f"The p99 is {p99_ratio:.1f}× the floor's: beyond the machine's own noise in this "
+            "run (the floor is measured right after the replay, not at the same time, so part "
+            "of the difference may be load that changed in between).")
 
 
 TOP_REPLAY_RATE = 100_000.0  # bench_replay.py's TOP_RATE
