@@ -469,7 +469,10 @@ def render_header(meta: JsonDict) -> list[str]:
         f"`{NOISE_JSON}`, `{AVOID_JSON}`, `{PILO_JSON}`, `{SBC_JSON}`, `{REPLAY_JSON}`, "
         f"`{BAND_JSON}`, `{META_JSON}`.",
         "",
-        f"- date: {meta['date']} (total runtime {fmt(meta.get('total_s'), '.0f')} s)"
+        ("- date of the last full run (the steps below without a refresh line): "
+         if meta.get("refreshes") and meta["refreshes"][0].get("date") != meta["date"]
+         else "- date: ")
+        + f"{meta['date']} (total runtime {fmt(meta.get('total_s'), '.0f')} s)"
         + (f"; steps {', '.join(meta['refreshes'][0]['only'])} only" if
            meta.get("refreshes") and meta["refreshes"][0].get("date") == meta["date"] else ""),
         f"- machine: {info.get('platform')}; CPU {info.get('cpu_model')}, "
