@@ -5,6 +5,12 @@ with the node's clock (simulated time under ``use_sim_time``). Each topic is sub
 publisher is seen, with a QoS that matches every publisher's offer (rosbag2's rule: reliable
 and transient-local only when all publishers offer it), so latched posters are received.
 ``metadata.yaml`` is written when the recorder closes.
+
+The write path is kept cheap (``scripts/bench_recorder.py``): the time is the node clock's
+(sim time when its ROS time override is on), read without building an rclpy ``Time``
+(``time.time_ns()``, the same system clock, when the override is off), and each subscription
+callback drains its reader's queue (up to :data:`DRAIN_LIMIT` messages), so
+that a burst (the 32 sonar readings of a cycle) costs one executor wake-up instead of one each.
 """
 
 from __future__ import annotations
@@ -12,12 +18,15 @@ from __future__ import annotations
 import functools
 import importlib
 import os
-from collections.abc import Iterable, Sequence
+import time
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import IO, Any, Optional
 
 import yaml
 from mcap.writer import CompressionType, Writer
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
@@ -30,6 +39,13 @@ COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
 DEFAULT_EXCLUDED = frozenset({"/rosout", "/parameter_events"})
 METADATA_VERSION = 9  # what Jazzy's rosbag2 writes
 DISCOVERY_PERIOD = 1.0
+READER_DEPTH = 1000
+"""History depth of the recorder's subscriptions (keep-last; the graph does not carry the
+offered depth): the slack a stalled recorder has before its reader drops, e.g. 0.3 s of the
+32-sonar bursts at five times the suite's rate (100 was 31 ms, and dropped on a loaded VM)."""
+DRAIN_LIMIT = 1000
+"""Messages one callback takes from its reader's queue after the one the executor gave it,
+at most (so that a flooded topic does not starve the others)."""
 
 
 class RecordingError(Exception):
@@ -81,6 +97,24 @@ def adapted_qos(offers: Sequence[QoSProfile], depth: int = 100) -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
+
+
+def clock_reader(clock: Clock) -> Callable[[], int]:
+    """A function returning ``clock.now().nanoseconds`` at a fraction of its cost (no rclpy
+    ``Time`` built): for a ROS clock, ``time.time_ns()`` (rcl's system time is CLOCK_REALTIME,
+    as is ``time.time_ns``) unless its ROS time override (sim time) is on."""
+    handle = clock.handle
+    if clock.clock_type == ClockType.SYSTEM_TIME:
+        return time.time_ns
+    if clock.clock_type != ClockType.ROS_TIME:
+        return lambda: int(handle.get_now().nanoseconds)
+    override_on = handle.get_ros_time_override_is_enabled
+    time_ns = time.time_ns
+
+    def ros_now() -> int:
+        return int(handle.get_now().nanoseconds) if override_on() else time_ns()
+
+    return ros_now
 
 
 def _type_hash(info: TopicEndpointInfo) -> str:
@@ -156,6 +190,7 @@ class Recorder:
         self.last_ns: Optional[int] = None
         self.message_count = 0
         self.closed = False
+        self._now_ns = clock_reader(node.get_clock())
         self.discover()
         self._timer = node.create_timer(discovery_period, self.discover)
 
@@ -206,15 +241,31 @@ class Recorder:
         record = TopicRecord(name, type_name, channel_id, offers, _type_hash(infos[0]))
         self.topics[name] = record
         record.subscription = self.node.create_subscription(
-            cls, name, functools.partial(self._on_message, record),
-            adapted_qos([i.qos_profile for i in infos]), raw=True)
+            cls, name, functools.partial(self._on_raw, record),
+            adapted_qos([i.qos_profile for i in infos], depth=READER_DEPTH), raw=True)
 
     # -- writing -------------------------------------------------------------------------
+
+    def _on_raw(self, record: TopicRecord, data: bytes) -> None:
+        """A subscription's callback: write ``data``, then whatever else its reader holds."""
+        self._on_message(record, data)
+        subscription = record.subscription
+        if subscription is None:
+            return
+        handle, msg_type = subscription.handle, subscription.msg_type
+        for _ in range(DRAIN_LIMIT):
+            if self.closed:
+                return
+            with handle:
+                taken = handle.take_message(msg_type, True)
+            if taken is None:
+                return
+            self._on_message(record, taken[0])
 
     def _on_message(self, record: TopicRecord, data: bytes) -> None:
         if self.closed:
             return
-        now = self.node.get_clock().now().nanoseconds
+        now = self._now_ns()
         self.writer.add_message(channel_id=record.channel_id, log_time=now, data=data,
                                 publish_time=now, sequence=record.count)
         record.count += 1
