@@ -33,13 +33,13 @@ Targets are judged on the p50; the load average is printed at start and end.
    and median of several fresh runs); of the bare simulator core (``Simulator.step`` with a
    scripted command, the laser scan, the sonar cycle and the truth clearance when due, no
    ROS). Target in-process ≥ 10x (stretch 20x). The in-process wall time is split by timing
-   wrappers (core, SimNode message building and publishing, executor waits, callbacks, and
-   ``SimNode.wait_delivered`` where ``InProcessSim`` has it), set against the floor of the
-   idle timeouts that end every ``spin_idle`` of ``InProcessSim.step`` (read from the module's
-   ``*_WAIT`` constants, whichever version is installed), and a separate run under cProfile
-   gives the top functions by ``tottime``. A diagnostic run with those ``*_WAIT`` constants set
-   to 0 (patched in this process only; not the shipped setting) shows the compute-bound
-   factor.
+   wrappers (core, SimNode message building and publishing, executor passes, callbacks), with
+   the number of steps that spun the executor at all (a step that published nothing and made
+   no timer due is skipped), and a separate run under cProfile gives the top functions by
+   ``tottime``. A diagnostic run with rclpy's stock ``SingleThreadedExecutor`` in place of
+   ``InProcessSim``'s ``SteppingExecutor`` (patched in this process only) shows what taking a
+   subscription's whole queue per handler and leaving the QoS event handlers out of the wait
+   sets buy.
 6. **ir-sim**: the same worlds (``empty_room``, ``lab``: open chains as ir-sim ``linestring``,
    solids as ``polygon`` obstacles), a diff-drive robot with the Hilare2 rectangle and a 180°
    ``lidar2d`` of 361 beams at the laser mount, in a child process run by
@@ -472,7 +472,6 @@ def inprocess_run(sim_seconds: float, timers: Optional[Timers] = None,
     from hilare.us.node import UsModule
     from hilare_msgs.action import LocoMotion
     from hilare_msgs.msg import RobotPosition, Segments, SimTruth, UsEchos
-    from hilare_sim import inprocess
     from hilare_sim.inprocess import InProcessSim, wait_discovery
 
     run = InProcessSim(world="empty_room", start_x=ROBOT_START[0], start_y=ROBOT_START[1],
@@ -500,11 +499,10 @@ def inprocess_run(sim_seconds: float, timers: Optional[Timers] = None,
             timers.patch(core, "clearance", "core: truth clearance")
             timers.patch(run.sim, "advance", "SimNode.advance")
             timers.patch(run, "spin_idle", "InProcessSim.spin_idle")
-            if hasattr(run.sim, "wait_delivered"):
-                timers.patch(run.sim, "wait_delivered", "SimNode.wait_delivered")
             timers.patch(run.harness.executor, "wait_for_ready_callbacks",
                          "executor.wait_for_ready_callbacks")
         echos0, segs0, steps0 = echos.received, laser_segments.received, run.sim.sim.counters.steps
+        idle0 = run.idle_steps
         t_sim0 = run.time
         replies: list[str] = []
         sensor_steps = 0
@@ -536,12 +534,10 @@ def inprocess_run(sim_seconds: float, timers: Optional[Timers] = None,
             profiler.disable()
         sim_s = run.time - t_sim0
         steps = run.sim.sim.counters.steps - steps0
-        sensor_wait = getattr(inprocess, "SENSOR_DELIVERY_WAIT", inprocess.DELIVERY_WAIT)
-        floor = sensor_steps * sensor_wait + (steps - sensor_steps) * inprocess.DELIVERY_WAIT
         return {
             "sim_s": sim_s, "wall_s": wall, "cpu_s": cpu, "rtf": sim_s / wall, "steps": steps,
             "entities": wait_set_entities(run.nodes()),
-            "sensor_steps": sensor_steps, "wait_floor_s": floor,
+            "sensor_steps": sensor_steps, "idle_steps": run.idle_steps - idle0,
             "motions": len(replies), "motions_ok": sum(r == "OK" for r in replies),
             "replies": sorted(set(replies)),
             "us_echos_updates": echos.received - echos0,
@@ -580,6 +576,8 @@ def profile_top(profiler: cProfile.Profile, top: int = 5) -> JsonDict:
 
 def bench_sim(cfg: Config, profile: RobotProfile) -> JsonDict:
     """Section 5."""
+    from rclpy.executors import SingleThreadedExecutor
+
     from hilare_sim import inprocess
 
     os.environ.update(isolated_env())  # private domain for the in-process contexts
@@ -590,31 +588,28 @@ def bench_sim(cfg: Config, profile: RobotProfile) -> JsonDict:
     timed = inprocess_run(cfg.sim_seconds, timers=Timers())
     profiler = cProfile.Profile()
     profiled = inprocess_run(cfg.profile_seconds, profiler=profiler)
-    saved = {k: v for k, v in vars(inprocess).items()
-             if k.isupper() and k.endswith("_WAIT") and isinstance(v, float)}
+    # diagnostic: rclpy's stock executor (one message per handler, QoS event handlers in
+    # every wait set) under the same synchronous stepping, patched in this process only
+    shipped = inprocess.SteppingExecutor
     try:
-        for k in saved:
-            setattr(inprocess, k, 0.0)
-        nowait = inprocess_run(cfg.sim_seconds)
+        inprocess.SteppingExecutor = SingleThreadedExecutor  # type: ignore[misc]
+        stock = inprocess_run(cfg.sim_seconds)
     except Exception as exc:  # a diagnostic: report, never abort the benchmark
-        nowait = {"error": f"{type(exc).__name__}: {exc}"}
+        stock = {"error": f"{type(exc).__name__}: {exc}"}
     finally:
-        for k, v in saved.items():
-            setattr(inprocess, k, v)
+        inprocess.SteppingExecutor = shipped  # type: ignore[misc]
     core_again = bench_core(cfg, profile)
     core["rtf"] += core_again["rtf"]
     rtfs = [r["rtf"] for r in runs]
     best = max(rtfs)
     return {
-        "core": core, "inprocess": runs, "timed": timed, "nowait": nowait,
+        "core": core, "inprocess": runs, "timed": timed, "stock_executor": stock,
         "profile": {**profile_top(profiler), "sim_s": profiled["sim_s"],
                     "wall_s": profiled["wall_s"]},
         "rtf_best": best, "rtf_median": float(np.median(rtfs)),
         "pass": best >= TARGET_RTF, "stretch": best >= STRETCH_RTF,
-        "delivery_waits_s": saved,
         "inprocess_constants": {k: v for k, v in vars(inprocess).items()
                                 if k.isupper() and isinstance(v, (int, float))},
-        "acked_delivery": hasattr(inprocess.SimNode, "wait_delivered"),
     }
 
 
@@ -622,7 +617,7 @@ def table_sim(res: JsonDict) -> str:
     """Markdown of section 5: factors, wall-time split, cProfile top 5."""
     core = res["core"]
     runs = res["inprocess"]
-    nowait = res["nowait"]
+    stock = res.get("stock_executor") or res.get("nowait") or {"error": "not run"}
     def rates(r: JsonDict) -> str:
         sim_s = max(r["sim_s"], 1e-9)
         return (f"{r['us_echos_updates'] / sim_s:.1f} / {r['laser_segments_updates'] / sim_s:.1f}"
@@ -638,12 +633,14 @@ def table_sim(res: JsonDict) -> str:
          f"≥ {TARGET_RTF:g} (stretch {STRETCH_RTF:g})",
          verdict(res["pass"]) + (" (stretch PASS)" if res["stretch"] else "")],
     ]
-    label = "diagnostic: same, InProcessSim's *_WAIT constants patched to 0"
-    if "error" in nowait:
-        rows.append([label, "-", "1", "-", "-", "-", "-", f"failed: {nowait['error']}"])
+    label = ("diagnostic: same, rclpy's stock SingleThreadedExecutor (one message per "
+             "handler, QoS event handlers waited on)")
+    if "error" in stock:
+        rows.append([label, "-", "1", "-", "-", "-", "-", f"failed: {stock['error']}"])
     else:
-        rows.append([label, fmt(nowait["sim_s"], ".1f"), "1", fmt(nowait["rtf"], ".1f"),
-                     fmt(nowait["rtf"], ".1f"), rates(nowait), "-", "-"])
+        rows.append([label, fmt(stock["sim_s"], ".1f"), "1", fmt(stock["rtf"], ".1f"),
+                     fmt(stock["rtf"], ".1f"), rates(stock), "-",
+                     f"shipped best / this: {res['rtf_best'] / stock['rtf']:.1f}x"])
     text = markdown_table(["run", "sim s", "runs", "RTF best", "RTF median",
                            "/us/echos / /laser/segments Hz (sim; 20 / 20 expected)", "target",
                            "verdict"], rows)
@@ -662,22 +659,20 @@ def table_sim(res: JsonDict) -> str:
         ("  of which sonar cycles", tm["core: sonar cycle"]),
         ("SimNode.advance minus core (messages, publish, clock)", advance - core_s),
         (f"executor.wait_for_ready_callbacks ({n_wait} calls, "
-         f"{waits / max(n_wait, 1) * MS:.2f} ms each: wait-set rebuild + blocking wait)", waits),
-        (f"  floor: the idle timeout ending each step's spin_idle ({t['steps']} steps, "
-         f"{t['sensor_steps']} with sensor data; "
-         + ", ".join(f"{k} {v * MS:g} ms" for k, v in res["delivery_waits_s"].items()) + ")",
-         t["wait_floor_s"]),
+         f"{waits / max(n_wait, 1) * MS:.2f} ms each: a wait-set build, zero timeout)", waits),
         ("callbacks of Loco, US, Laser, clients (spin_idle minus waits)", spin - waits),
-        *([("SimNode.wait_delivered (wait_for_all_acked after sensor steps)",
-            tm["SimNode.wait_delivered"])] if "SimNode.wait_delivered" in tm else []),
         ("rest (run_until, sending goals)",
-         wall - advance - spin - tm.get("SimNode.wait_delivered", 0.0)),
+         wall - advance - spin),
         ("process CPU time over the run (both threads of rclpy included)", t["cpu_s"]),
     ]
     text += "\n\n" + markdown_table(
         [f"where the in-process wall time goes ({t['sim_s']:.1f} s simulated, "
          f"{wall:.2f} s wall, RTF {t['rtf']:.1f})", "wall s", "share"],
         [[name, fmt(v, ".3f"), f"{100.0 * v / wall:.0f} %"] for name, v in split])
+    if "idle_steps" in t:
+        text += (f"\n\nSteps that spun the executor: {t['steps'] - t['idle_steps']} of "
+                 f"{t['steps']} ({t['sensor_steps']} with sensor data); the other "
+                 f"{t['idle_steps']} published nothing and made no timer due.")
     ent = t["entities"]
     text += ("\n\nWait set of the executor: " + ", ".join(
         f"{ent[k]} {k}" for k in ("nodes", "subscriptions", "timers", "services", "clients",

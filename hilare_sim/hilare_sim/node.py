@@ -89,6 +89,8 @@ class SimNode(Node):
         self._wall_start = time.monotonic()
         self._sim_offset = 0.0
         self.paused = False
+        self.outputs_published = 0
+        """Messages sent on /scan, /sonar, /odom and /sim/truth so far (not /clock)."""
         period = settings.step if self.mode == "realtime" else 0.0
         self._timer = self.create_timer(period, self._on_timer)
         self._publish_clock()
@@ -159,13 +161,16 @@ class SimNode(Node):
             stamp = self.sim_time().to_msg()
             if result.odom_due:
                 self._publish_odom(stamp)
+                self.outputs_published += 1
             if result.truth_due:
                 self._publish_truth(stamp, result.cmd_stale)
+                self.outputs_published += 1
             if result.sonar_due:
                 sent += self._publish_sonars(stamp)
             if result.laser_due:
                 self._publish_scan(stamp)
                 sent += 1
+        self.outputs_published += sent
         return sent
 
     def _publish_scan(self, stamp: Any) -> None:

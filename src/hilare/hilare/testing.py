@@ -14,6 +14,7 @@ from typing import Any, Optional, TypeVar
 
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.task import Future
 
@@ -48,12 +49,13 @@ class RosHarness:
     """A private ROS context with one executor; nodes added to it are destroyed on close."""
 
     def __init__(
-        self, args: Optional[Sequence[str]] = None, domain_id: Optional[int] = None
+        self, args: Optional[Sequence[str]] = None, domain_id: Optional[int] = None,
+        executor_factory: Callable[[Context], Executor] = make_executor,
     ) -> None:
         self.context = Context()
         rclpy.init(args=list(args) if args is not None else None, context=self.context,
                    domain_id=domain_id)
-        self.executor = make_executor(self.context)
+        self.executor = executor_factory(self.context)
         self.nodes: list[Node] = []
 
     def add(self, node: NodeT) -> NodeT:

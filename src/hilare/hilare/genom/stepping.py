@@ -1,0 +1,155 @@
+"""Stepped execution in one process: run the graph to quiescence after each simulated instant.
+
+Used by the in-process simulator (``hilare_sim.inprocess``) and by the stepped replay
+(``hilare.recording.stepped``), which both own simulated time and advance it themselves.
+
+Within one process Fast DDS puts a message into every matching reader's queue before
+``publish`` returns (intra-process delivery), and a freshly built wait set sees it: after an
+instant's messages are published, running ready callbacks until a pass over the wait set
+offers nothing new leaves nothing in flight. No wall-clock wait is needed, so a step costs the
+same on a quiet or a loaded machine and the same script gives the same run.
+:func:`check_synchronous_delivery` verifies this premise when a run starts.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Callable
+from typing import Any
+
+from rclpy.event_handler import EventHandler
+from rclpy.exceptions import InvalidHandle
+from rclpy.executors import (
+    Executor,
+    SingleThreadedExecutor,
+    TimeoutException,
+    await_or_execute,
+)
+from rclpy.node import Node
+from rclpy.subscription import Subscription
+from rclpy.task import Task
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+MAX_TAKEN_PER_CALLBACK = 64
+"""Messages one subscription handler takes at most (a sonar cycle is 32)."""
+MAX_HANDLERS_PER_SPIN = 12_800
+"""Handlers one :meth:`QuiescentSpinner.spin` runs at most before it gives up on quiescence (a
+livelock guard: a step of the full suite runs a few dozen)."""
+DELIVERY_CHECK_TOPIC = "/_hilare/delivery_check"
+
+
+class SteppingExecutor(SingleThreadedExecutor):
+    """rclpy's single-threaded executor, with two changes for stepped runs.
+
+    - A ready subscription's handler takes every message queued for it, not one. rclpy
+      builds a whole wait set (every subscription, timer, service and action of every node)
+      per message taken: the 32 ``Range`` messages of a sonar cycle cost 32 of them per
+      reader. Messages of one subscription are still processed in order.
+    - QoS event handlers (two per publisher and subscription: 56 of the 64 waitables of a
+      Loco + US + Laser run) are left out of the wait sets. Between the suite's own
+      endpoints they would only log a QoS mismatch, and they cost a third of every wait set.
+    """
+
+    def can_execute(self, entity: Any) -> bool:
+        if isinstance(entity, EventHandler):
+            return False
+        return super().can_execute(entity)
+
+    def _take_subscription(self, sub: Subscription) -> Any:
+        taken: list[tuple[Any, ...]] = []
+        try:
+            with sub.handle:
+                while len(taken) < MAX_TAKEN_PER_CALLBACK:
+                    info = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if info is None:
+                        break
+                    taken.append(info[:1] if sub._callback_type is
+                                 Subscription.CallbackType.MessageOnly else info)
+        except InvalidHandle:  # destroyed meanwhile, as rclpy's own take tolerates
+            return None
+        if not taken:
+            return None
+
+        async def _execute() -> None:
+            for args in taken:
+                await await_or_execute(sub.callback, *args)
+        return _execute
+
+
+class QuiescentSpinner:
+    """Runs an executor's ready callbacks, and those they make ready, until the graph is quiet.
+
+    rclpy's ``wait_for_ready_callbacks`` with a zero timeout makes one pass over a new wait
+    set, yielding first every pending coroutine (an action's execute callback awaiting a
+    future), then raises ``TimeoutException``. The graph is quiet after one pass that offers
+    nothing new, or two in a row when the pass resumed coroutines (the second gives them a
+    chance to act on what the first delivered).
+    """
+
+    def __init__(self, executor: Executor) -> None:
+        self.executor = executor
+        self._tasks_run: weakref.WeakSet[Task] = weakref.WeakSet()
+        self.unsettled = 0
+        """Spins that hit :data:`MAX_HANDLERS_PER_SPIN` before the graph went quiet."""
+
+    def spin(self) -> int:
+        """Run to quiescence; returns how many handlers ran."""
+        ran = 0
+        quiet_passes = 0
+        fresh = resumed = False
+        while ran < MAX_HANDLERS_PER_SPIN:
+            try:
+                handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
+            except TimeoutException:  # the end of one pass
+                quiet_passes = 0 if fresh else quiet_passes + 1
+                if quiet_passes >= (2 if resumed else 1):
+                    return ran
+                fresh = resumed = False
+                continue
+            if handler in self._tasks_run:
+                resumed = True
+            else:
+                fresh = True
+                self._tasks_run.add(handler)
+            handler()
+            ran += 1
+            exception = handler.exception()
+            if exception is not None:
+                raise exception
+        self.unsettled += 1
+        return ran
+
+
+def timer_due(nodes: list[Node]) -> bool:
+    """Whether a timer of ``nodes`` is ready to fire now (on its own clock)."""
+    for node in nodes:
+        for timer in node.timers:
+            with timer.handle:
+                if timer.handle.is_timer_ready():
+                    return True
+    return False
+
+
+def check_synchronous_delivery(node: Node, wait: Callable[[Callable[[], bool], float, str],
+                                                          None]) -> None:
+    """Raise RuntimeError unless a message ``node`` publishes is in its reader's queue when
+    ``publish`` returns (Fast DDS intra-process delivery turned off, or another RMW): a
+    stepped run would then outrun its own streams. ``wait(predicate, timeout, what)`` spins
+    until the reader has matched."""
+    publisher = node.create_publisher(ClockMsg, DELIVERY_CHECK_TOPIC, 1)
+    reader = node.create_subscription(ClockMsg, DELIVERY_CHECK_TOPIC, lambda _m: None, 1,
+                                      raw=True)
+    try:
+        wait(lambda: publisher.get_subscription_count() > 0, 10.0,
+             "the delivery check's reader to match")
+        publisher.publish(ClockMsg())
+        with reader.handle:
+            taken = reader.handle.take_message(reader.msg_type, True)
+    finally:
+        node.destroy_subscription(reader)
+        node.destroy_publisher(publisher)
+    if taken is None:
+        raise RuntimeError(
+            "stepped execution needs synchronous intra-process delivery (Fast DDS, "
+            "rmw_fastrtps_cpp, with intraprocess_delivery not turned off); a message "
+            "published here was not in its reader's queue when publish returned")
