@@ -52,6 +52,7 @@ import math
 import os
 import resource
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -365,6 +366,22 @@ MIX_CYCLE: list[tuple[str, str, str, int]] = [
 CYCLE_LEN = sum(n for *_, n in MIX_CYCLE)
 
 
+SEQ_OFFSET = 4
+"""Where a serialized message with a header (or a ``Clock``) has its stamp's seconds, after the
+4-byte CDR encapsulation: the publisher writes its per-topic publication index there, so that
+the read-back finds which messages are missing and when."""
+LAG_EVENT_S = 0.1
+STALL_EVENT_S = 0.1
+MAX_EVENTS = 200
+CLUSTER_S = 1.0
+
+
+def sequenced(payload: str) -> bool:
+    """Whether a payload carries the publication index (it starts with a header or a time)."""
+    msg = PAYLOADS[payload]()
+    return hasattr(msg, "header") or type(msg).__name__ == "Clock"
+
+
 def payload_bytes(name: str) -> bytes:
     from rclpy.serialization import serialize_message
 
@@ -509,6 +526,7 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
     pubs = [node.create_publisher(message_class(s.type), s.topic, qos_of(s.qos))
             for s in streams]
     data = [payload_bytes(s.payload) for s in streams]
+    stamped = [sequenced(s.payload) for s in streams]
     deadline = time.monotonic() + MATCH_TIMEOUT_S
     while any(p.get_subscription_count() < 1 for p in pubs):
         if time.monotonic() > deadline:
@@ -522,6 +540,7 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
     skipped = [0] * len(streams)
     cpu0, began = time.process_time(), time.monotonic()
     max_lag = 0.0
+    lag_events: list[list[float]] = []
     if spec["mode"] == "flood":
         end = began + spec["seconds"]
         order = [i for i, s in enumerate(streams) for _ in range(s.burst)]
@@ -545,6 +564,8 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
                 time.sleep(due - now)
                 continue
             max_lag = max(max_lag, now - due)
+            if now - due > LAG_EVENT_S and len(lag_events) < MAX_EVENTS:
+                lag_events.append([round(now - began, 3), round((now - due) * 1000.0, 1)])
             # like an rclpy timer: a late tick fires once, the periods it missed are skipped
             # (counted), so that a descheduled publisher does not flush a burst of catch-up
             # messages no module would send
@@ -552,9 +573,16 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
             skipped[i] += missed
             heapq.heapreplace(heap, (due + (missed + 1) * periods[i], i))
             publish, payload = pubs[i].publish, data[i]
-            for _ in range(streams[i].burst):
-                publish(payload)
-                counts[i] += 1
+            if stamped[i]:
+                buffer = bytearray(payload)
+                for _ in range(streams[i].burst):
+                    struct.pack_into("<i", buffer, SEQ_OFFSET, counts[i])
+                    publish(bytes(buffer))
+                    counts[i] += 1
+            else:
+                for _ in range(streams[i].burst):
+                    publish(payload)
+                    counts[i] += 1
     wall = time.monotonic() - began
     cpu = time.process_time() - cpu0
     acked = [bool(p.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))) for p in pubs]
@@ -566,6 +594,8 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
         "max_schedule_lag_ms": max_lag * 1000.0,
         "skipped_ticks": {s.topic: k for s, k in zip(streams, skipped, strict=True) if k},
         "skipped_messages": sum(k * s.burst for s, k in zip(streams, skipped, strict=True)),
+        "lag_events_t_s_ms": lag_events,
+        "sequenced_topics": [s.topic for s, st in zip(streams, stamped, strict=True) if st],
     }))
     node.destroy_node()
     rclpy.shutdown()
@@ -604,11 +634,20 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
     mark: Optional[tuple[float, float, int]] = None
     last_poll = time.monotonic()
     exited_at: Optional[float] = None
+    stalls: list[list[float]] = []
+    max_stall = 0.0
+    previous = time.monotonic()
     try:
         while True:
             executor.spin_once(timeout_sec=0.05)
             count = recorder.message_count
             now = time.monotonic()
+            gap = now - previous
+            previous = now
+            if first is not None and exited_at is None:
+                max_stall = max(max_stall, gap)
+                if gap > STALL_EVENT_S and len(stalls) < MAX_EVENTS:
+                    stalls.append([round(now - first[0], 3), round(gap * 1000.0, 1)])
             if count != seen:
                 seen = count
                 last = (now, time.process_time())
@@ -645,6 +684,8 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
         "recorder_qos": qos, "mcap_bytes": next(bag.glob("*.mcap")).stat().st_size,
         "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "cpu_series": series,
+        "recorder_max_loop_gap_ms": max_stall * 1000.0,
+        "recorder_loop_gaps_t_s_ms": stalls,
     }
     if first is not None and last[0] > first[0]:
         wall = last[0] - first[0]
@@ -653,7 +694,9 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
         result["recorded_msg_per_s"] = (recorder.message_count - 1) / wall
     if read_back:
         began = time.monotonic()
-        result["read_back"] = read_counts(next(bag.glob("*.mcap")))
+        result["read_back"], result["gaps"] = read_counts(
+            next(bag.glob("*.mcap")), set(child.get("sequenced_topics", [])))
+        result["drop_clusters"] = clusters(result["gaps"])
         result["read_back_seconds"] = time.monotonic() - began
     with contextlib.suppress(StopIteration):
         next(bag.glob("*.mcap")).unlink()
@@ -677,15 +720,47 @@ def _qos_text(qos: Any) -> str:
             f"{qos.history.name.lower()} {qos.depth}")
 
 
-def read_counts(path: Path) -> dict[str, int]:
-    """Messages per topic, read back from the MCAP file with ``mcap.reader``."""
+def read_counts(path: Path, stamped: set[str]) -> tuple[dict[str, int], list[list[Any]]]:
+    """Messages per topic, read back from the MCAP file with ``mcap.reader``, and the gaps in
+    the publication indices of the ``stamped`` topics: ``[t_s, topic, missing]`` with ``t_s``
+    the log time of the message after the gap, from the first message of the file."""
     from mcap.reader import make_reader
 
     counts: Counter[str] = Counter()
+    expected: dict[str, int] = {}
+    gaps: list[list[Any]] = []
+    t0: Optional[int] = None
     with path.open("rb") as stream:
-        for _schema, channel, _message in make_reader(stream).iter_messages():
-            counts[channel.topic] += 1
-    return dict(counts)
+        for _schema, channel, message in make_reader(stream).iter_messages(
+                log_time_order=False):
+            topic = channel.topic
+            counts[topic] += 1
+            t0 = message.log_time if t0 is None else t0
+            if topic in stamped:
+                index = struct.unpack_from("<i", message.data, SEQ_OFFSET)[0]
+                missing = index - expected.get(topic, 0)
+                if missing != 0:
+                    gaps.append([round((message.log_time - t0) / 1e9, 3), topic, missing])
+                expected[topic] = index + 1
+    return dict(counts), gaps
+
+
+def clusters(gaps: list[list[Any]]) -> list[dict[str, Any]]:
+    """Gaps grouped into drop events (gaps less than ``CLUSTER_S`` apart)."""
+    events: list[dict[str, Any]] = []
+    for t, topic, missing in sorted(gaps):
+        if events and t - events[-1]["t_end_s"] <= CLUSTER_S:
+            event = events[-1]
+        else:
+            event = {"t_start_s": t, "t_end_s": t, "missing": 0, "topics": []}
+            events.append(event)
+        event["t_end_s"] = t
+        event["missing"] += missing
+        if topic not in event["topics"]:
+            event["topics"].append(topic)
+    for event in events:
+        event["topics"] = len(event["topics"])
+    return events
 
 
 # --- 2. end to end ------------------------------------------------------------------------------
@@ -797,7 +872,8 @@ def render_markdown(data: dict[str, Any]) -> list[str]:
             case["compression"], fmt(case.get("published")), fmt(case.get("recorded")),
             fmt(case.get("dropped")), fmt(case.get("published_msg_per_s"), ".0f"),
             fmt(case.get("recorded_msg_per_s"), ".0f"), fmt(case.get("recorded_mb_per_s"), ".1f"),
-            fmt(case.get("ratio_to_raw")), fmt(case.get("recorder_cpu_percent"), ".0f"),
+            fmt(case.get("ratio_to_raw")) if case["mode"] == "flood" else "(rate-bound)",
+            fmt(case.get("recorder_cpu_percent"), ".0f"),
             fmt(case.get("publisher_cpu_percent"), ".0f"),
         ])
     if rows:
@@ -841,6 +917,10 @@ def render_markdown(data: dict[str, Any]) -> list[str]:
             lines += ["Topics with drops: " + "; ".join(
                 f"{key} {t['topic']} {t['dropped']} of {t['published']}"
                 for key, t in lossy) + ".", ""]
+        for key in ("suite_1x", "suite_soak"):
+            run = data.get(key, {})
+            if run:
+                lines += [_events_text(key, run), ""]
         qos = data.get("suite_1x", {}).get("recorder_qos", {})
         if qos:
             lines += ["QoS the recorder chose: " + "; ".join(
@@ -854,6 +934,36 @@ def render_markdown(data: dict[str, Any]) -> list[str]:
                                  [[f"`{t['topic']}`", t["type"], fmt(t["msg_per_s"], "g"),
                                    t["qos"], str(t["bytes"]), t["source"]] for t in mix]), ""]
     return lines
+
+
+NEAR_S = 2.0
+
+
+def _events_text(key: str, run: dict[str, Any]) -> str:
+    """When the drops happened, with the publisher's late ticks and the recorder's stalls."""
+    pub = run.get("publisher", {})
+    lags = pub.get("lag_events_t_s_ms", [])
+    stalls = run.get("recorder_loop_gaps_t_s_ms", [])
+    drops = run.get("drop_clusters", [])
+
+    def near(events: list[list[float]], t0: float, t1: float) -> str:
+        hits = [e for e in events if t0 - NEAR_S <= e[0] <= t1 + NEAR_S]
+        return (f"{len(hits)}, the longest {max(e[1] for e in hits):.0f} ms" if hits
+                else "none")
+
+    text = (f"{key}: publisher ticks more than {LAG_EVENT_S * 1000:.0f} ms late: {len(lags)}"
+            + (f" (the longest {max(e[1] for e in lags):.0f} ms)" if lags else "")
+            + f"; recorder loop gaps over {STALL_EVENT_S * 1000:.0f} ms: {len(stalls)}"
+            + (f" (the longest {max(e[1] for e in stalls):.0f} ms)" if stalls else "")
+            + f"; drop events (gaps in the publication indices of "
+            f"{len(pub.get('sequenced_topics', []))} stamped topics, read back): {len(drops)}")
+    if drops:
+        text += ": " + "; ".join(
+            f"at {d['t_start_s']:.1f}-{d['t_end_s']:.1f} s, {d['missing']} missing on "
+            f"{d['topics']} topics (publisher late ticks within {NEAR_S:g} s: "
+            f"{near(lags, d['t_start_s'], d['t_end_s'])}; recorder gaps: "
+            f"{near(stalls, d['t_start_s'], d['t_end_s'])})" for d in drops[:10])
+    return text + "."
 
 
 def _cpu_range(series: list[dict[str, Any]]) -> str:

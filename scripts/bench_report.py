@@ -1436,10 +1436,12 @@ def render_recorder(data: JsonDict, meta: JsonDict) -> list[str]:
                     + ", ".join(f"{fmt(c.get('recorded_msg_per_s'), '.0f')} msg/s "
                                 f"({fmt(c.get('ratio_to_raw'))}× raw, {c['compression']})"
                                 for c in flood)
-                    + " from a flooding publisher: the limit there is the rclpy executor "
-                    "(one wait-set rebuild per wake-up, over every subscription and its QoS "
-                    "event handlers), not the MCAP writer; the suite's own rates are "
-                    "the drop rows above.")
+                    + " from a flooding publisher (drops there are the publisher's keep-last "
+                    "history overwriting what the recorder has not taken yet): the limit is the "
+                    "rclpy executor (a wait-set rebuild over every entity of the node per "
+                    "wake-up, and an asyncio task per callback), and the publisher child "
+                    "taking most of the other core, not the MCAP writer; the suite's own "
+                    "rates are the drop rows above.")
     lines += [
         f"**Summary.** {len(verdicts) - len(misses)} of {len(verdicts)} targeted rows PASS"
         + (": " + "; ".join(misses) + "." if misses else ".") + e2e_text,

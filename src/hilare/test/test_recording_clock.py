@@ -1,4 +1,5 @@
-"""The recorder's cheap write path: the clock reader and the draining callback.
+"""The recorder's cheap write path: the clock reader, the draining callback, and the check of
+the offers that replaces the QoS event handlers.
 
 In process on a private context (``hilare.testing.RosHarness``); waits are conditions with
 timeouts, never fixed sleeps.
@@ -75,3 +76,20 @@ def test_burst_is_drained_in_order_with_sim_time(harness: RosHarness, tmp_path: 
     assert [m.data for m in messages] == [bytes(serialize_message(m)) for m in sent]
     assert [m.sequence for m in messages] == list(range(BURST))
     assert {m.log_time for m in messages} == {7_000_000_000}
+
+
+def test_publisher_the_recording_cannot_receive_is_reported(harness: RosHarness,
+                                                            tmp_path: Path) -> None:
+    from rclpy.qos import ReliabilityPolicy
+
+    pub_node = harness.node("rec_clock_pub2")
+    pub_node.create_publisher(String, TOPIC, QoSProfile(depth=10))
+    recorder = Recorder(harness.node("rec_clock_recorder2"), str(tmp_path / "bag"),
+                        topics=[TOPIC], discovery_period=0.05)
+    harness.wait(lambda: TOPIC in recorder.topics, what="the recorder to subscribe")
+    assert recorder.incompatible == {}
+    pub_node.create_publisher(String, TOPIC, QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    harness.wait(lambda: TOPIC in recorder.incompatible, what="the best-effort publisher")
+    assert "best_effort" in recorder.incompatible[TOPIC][0]
+    recorder.close()

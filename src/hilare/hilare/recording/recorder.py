@@ -11,6 +11,11 @@ The write path is kept cheap (``scripts/bench_recorder.py``): the time is the no
 (``time.time_ns()``, the same system clock, when the override is off), and each subscription
 callback drains its reader's queue (up to :data:`DRAIN_LIMIT` messages), so
 that a burst (the 32 sonar readings of a cycle) costs one executor wake-up instead of one each.
+The subscriptions have no QoS event handlers (rclpy's default ones, which log incompatible QoS
+or types, are two more waitables per topic in every wait-set rebuild, and doubled the
+recorder's CPU at five times the suite's traffic); :meth:`Recorder.discover` checks instead,
+when a topic's publishers change, that each one can be received, and warns once otherwise
+(:attr:`Recorder.incompatible`).
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ import yaml
 from mcap.writer import CompressionType, Writer
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
@@ -117,6 +124,23 @@ def clock_reader(clock: Clock) -> Callable[[], int]:
     return ros_now
 
 
+def incompatibility(type_name: str, qos: QoSProfile, info: TopicEndpointInfo) -> str:
+    """Why a subscription of ``type_name`` with ``qos`` does not receive the publisher
+    ``info`` (empty when it does)."""
+    if info.topic_type != type_name:
+        return f"it publishes {info.topic_type}, the topic is recorded as {type_name}"
+    offer = info.qos_profile
+    if (qos.reliability == ReliabilityPolicy.RELIABLE
+            and offer.reliability == ReliabilityPolicy.BEST_EFFORT):
+        return ("it offers best_effort, the recording subscribed reliable (all publishers "
+                "offered reliable when it started)")
+    if (qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+            and offer.durability == DurabilityPolicy.VOLATILE):
+        return ("it offers volatile, the recording subscribed transient_local (all publishers "
+                "offered transient_local when it started)")
+    return ""
+
+
 def _type_hash(info: TopicEndpointInfo) -> str:
     value = getattr(info, "topic_type_hash", "")
     return str(value) if value else ""
@@ -152,6 +176,8 @@ class TopicRecord:
     type_hash: str
     subscription: Optional[Subscription] = None
     count: int = 0
+    publishers: int = 0
+    """Publishers on the topic at the last check of their offers."""
 
 
 class Recorder:
@@ -189,6 +215,8 @@ class Recorder:
         self.first_ns: Optional[int] = None
         self.last_ns: Optional[int] = None
         self.message_count = 0
+        self.incompatible: dict[str, list[str]] = {}
+        """Per recorded topic, why some of its publishers are not received (warned once)."""
         self.closed = False
         self._now_ns = clock_reader(node.get_clock())
         self.discover()
@@ -212,7 +240,10 @@ class Recorder:
         if self.closed:
             return
         for name, types in self.node.get_topic_names_and_types():
-            if name in self.topics or not types:
+            if name in self.topics:
+                self._check_offers(self.topics[name])
+                continue
+            if not types:
                 continue
             if self.wanted is not None and name not in self.wanted:
                 continue
@@ -223,6 +254,24 @@ class Recorder:
             if not infos:
                 continue  # no publisher yet: its QoS is unknown
             self._subscribe(name, types[0], infos)
+
+    def _check_offers(self, record: TopicRecord) -> None:
+        """Warn once per reason when a publisher of ``record``'s topic cannot be received."""
+        if record.subscription is None:
+            return
+        count = self.node.count_publishers(record.name)
+        if count == record.publishers:
+            return
+        record.publishers = count
+        reasons = self.incompatible.get(record.name, [])
+        for info in self.node.get_publishers_info_by_topic(record.name):
+            why = incompatibility(record.type, record.subscription.qos_profile, info)
+            if why and why not in reasons:
+                reasons.append(why)
+                self.node.get_logger().warning(f"not recording a publisher of {record.name}: "
+                                               f"{why}")
+        if reasons:
+            self.incompatible[record.name] = reasons
 
     def _subscribe(self, name: str, type_name: str, infos: list[TopicEndpointInfo]) -> None:
         try:
@@ -238,11 +287,13 @@ class Recorder:
                 "offered_qos_profiles": yaml.safe_dump(offers, sort_keys=False),
                 "topic_type_hash": _type_hash(infos[0]),
             })
-        record = TopicRecord(name, type_name, channel_id, offers, _type_hash(infos[0]))
+        record = TopicRecord(name, type_name, channel_id, offers, _type_hash(infos[0]),
+                             publishers=self.node.count_publishers(name))
         self.topics[name] = record
         record.subscription = self.node.create_subscription(
             cls, name, functools.partial(self._on_raw, record),
-            adapted_qos([i.qos_profile for i in infos], depth=READER_DEPTH), raw=True)
+            adapted_qos([i.qos_profile for i in infos], depth=READER_DEPTH), raw=True,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
     # -- writing -------------------------------------------------------------------------
 
@@ -256,8 +307,11 @@ class Recorder:
         for _ in range(DRAIN_LIMIT):
             if self.closed:
                 return
-            with handle:
-                taken = handle.take_message(msg_type, True)
+            try:
+                with handle:
+                    taken = handle.take_message(msg_type, True)
+            except InvalidHandle:  # destroyed meanwhile (close() from another thread)
+                return
             if taken is None:
                 return
             self._on_message(record, taken[0])
