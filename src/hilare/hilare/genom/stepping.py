@@ -39,7 +39,7 @@ DELIVERY_CHECK_TOPIC = "/_hilare/delivery_check"
 
 
 class SteppingExecutor(SingleThreadedExecutor):
-    """rclpy's single-threaded executor, with two changes for stepped runs.
+    """rclpy's single-threaded executor, with three changes for stepped runs.
 
     - A ready subscription's handler takes every message queued for it, not one. rclpy
       builds a whole wait set (every subscription, timer, service and action of every node)
@@ -48,7 +48,29 @@ class SteppingExecutor(SingleThreadedExecutor):
     - QoS event handlers (two per publisher and subscription: 56 of the 64 waitables of a
       Loco + US + Laser run) are left out of the wait sets. Between the suite's own
       endpoints they would only log a QoS mismatch, and they cost a third of every wait set.
+    - Nodes are visited in the order they were added. rclpy keeps them in a set, whose order
+      follows the nodes' addresses: which of two nodes' callbacks ready in the same pass ran
+      first, and so what a timer saw, changed from one run to the next.
     """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._node_order: list[Node] = []
+
+    def add_node(self, node: Node) -> bool:
+        added = super().add_node(node)
+        if added:
+            self._node_order.append(node)
+        return added
+
+    def remove_node(self, node: Node) -> None:
+        super().remove_node(node)
+        if node in self._node_order:
+            self._node_order.remove(node)
+
+    def get_nodes(self) -> list[Node]:
+        with self._nodes_lock:
+            return [node for node in self._node_order if node in self._nodes]
 
     def can_execute(self, entity: Any) -> bool:
         if isinstance(entity, EventHandler):
@@ -81,9 +103,10 @@ class QuiescentSpinner:
 
     rclpy's ``wait_for_ready_callbacks`` with a zero timeout makes one pass over a new wait
     set, yielding first every pending coroutine (an action's execute callback awaiting a
-    future), then raises ``TimeoutException``. The graph is quiet after one pass that offers
-    nothing new, or two in a row when the pass resumed coroutines (the second gives them a
-    chance to act on what the first delivered).
+    future), then raises ``TimeoutException``. The graph is quiet after a pass that ran no new
+    handler and in which no resumed coroutine finished: a coroutine whose future a handler
+    completed is resumed in the pass after that handler's, and either finishes, or publishes
+    (new handlers in the next pass), or awaits again with nothing to act on.
     """
 
     def __init__(self, executor: Executor) -> None:
@@ -95,24 +118,22 @@ class QuiescentSpinner:
     def spin(self) -> int:
         """Run to quiescence; returns how many handlers ran."""
         ran = 0
-        quiet_passes = 0
-        fresh = resumed = False
+        fresh = False
         while ran < MAX_HANDLERS_PER_SPIN:
             try:
                 handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
             except TimeoutException:  # the end of one pass
-                quiet_passes = 0 if fresh else quiet_passes + 1
-                if quiet_passes >= (2 if resumed else 1):
+                if not fresh:
                     return ran
-                fresh = resumed = False
+                fresh = False
                 continue
-            if handler in self._tasks_run:
-                resumed = True
-            else:
-                fresh = True
+            resumed = handler in self._tasks_run
+            if not resumed:
                 self._tasks_run.add(handler)
             handler()
             ran += 1
+            # a resumed coroutine that still waits has had nothing new to act on
+            fresh = fresh or not resumed or handler.done()
             exception = handler.exception()
             if exception is not None:
                 raise exception
