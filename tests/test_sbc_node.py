@@ -210,6 +210,19 @@ def test_lms_mission_with_a_concatenated_plan() -> None:
                                    ("SBC_MOVE", "OK")]
 
 
+@pytest.mark.scenario  # about 65 s of wall time (200 s simulated): `make scenarios`
+@pytest.mark.timeout(400)
+def test_hvtl_mission_two_tasks_on_two_maps() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "sbc_hvtl.yaml"))
+    assert result.passed, result.report()
+    assert result.steps[2].report == "OK"  # C: task 2 appended while task 1 runs
+    replies = _replies(result, 3)
+    assert len(replies) == 21 and all(report == "OK" for _, report in replies)
+    assert [a for a, _ in replies[15:]] == [
+        "SBC_TURN", "SBC_FOLLOW_CORRIDOR", "SBC_TURN", "SBC_MOVE_TO_CONTACT", "SBC_TURN",
+        "SBC_WALL_FOLLOW"]
+
+
 def test_impossible_requests_are_refused_with_a_message() -> None:
     result = run_scenario(load_scenario(SCENARIOS / "sbc_bad_input.yaml"))
     assert result.passed, result.report()
