@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import yaml
 
 from hilare_sim.scenario import run_scenario
 from hilare_sim.scenario_spec import ScenarioError, load_scenario
@@ -12,11 +13,20 @@ from hilare_sim.scenario_spec import ScenarioError, load_scenario
 SCENARIOS = Path(__file__).resolve().parents[1] / "src" / "hilare" / "scenarios"
 
 
-@pytest.mark.parametrize("name", ["elementary_motions", "sensor_views"])
+@pytest.mark.parametrize("name", ["elementary_motions", "sensor_views", "odometry_drift"])
 def test_shipped_scenarios_pass(name: str) -> None:
     result = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
     assert result.passed, result.report()
     assert result.steps and result.checks
+
+
+def test_the_drift_scenario_fails_on_an_exact_odometry() -> None:
+    """odometry_drift asks for at least 3 cm of drift: the exact hilare2 profile has none."""
+    data = yaml.safe_load((SCENARIOS / "odometry_drift.yaml").read_text())
+    data["profile"] = "hilare2"
+    result = run_scenario(load_scenario(data))
+    odometry = next(c for c in result.checks if c.name == "odometry")
+    assert not odometry.ok and not result.passed, odometry.detail
 
 
 def test_a_violated_expectation_fails_the_scenario() -> None:

@@ -386,14 +386,18 @@ def _check(scenario: Scenario, script_time: float, rec: _Recorder) -> list[Check
                 ok = ok and dtheta <= end.angle_tolerance
                 detail += f", {dtheta:.3f} rad off"
             checks.append(Check("end pose", ok, detail))
-    if exp.odometry_error_max is not None:
+    if exp.odometry_error_max is not None or exp.odometry_error_min is not None:
         odo = rec.position.value
         if truth is None or odo is None:
             checks.append(Check("odometry", False, "no position or ground truth"))
         else:
             error = math.hypot(odo.x - truth.x, odo.y - truth.y)
-            checks.append(Check("odometry", error <= exp.odometry_error_max,
-                                f"{error:.4f} m from the truth (max {exp.odometry_error_max:g})"))
+            heading = abs(math.remainder(odo.theta - truth.theta, math.tau))
+            low = exp.odometry_error_min if exp.odometry_error_min is not None else 0.0
+            high = exp.odometry_error_max if exp.odometry_error_max is not None else math.inf
+            checks.append(Check("odometry", low <= error <= high,
+                                f"{error:.4f} m and {heading:.4f} rad from the truth "
+                                f"(allowed {low:g} to {high:g} m)"))
     for topic in exp.posters_written:
         reader = rec.readers.get(topic)
         if reader is None:

@@ -23,6 +23,7 @@ modules to run, a script of requests and the expectations::
       min_clearance: 0.05                   # [m]
       end_pose: {x: 2.5, y: 2.5, theta: 1.5708, tolerance: 0.05, angle_tolerance: 0.05}
       odometry_error_max: 0.02              # [m] odometric vs true position at the end
+      odometry_error_min: 0.01              # [m] ... at least (a drifting odometry profile)
       posters_written: [/us/echos, /laser/segments]
 
 Errors name the file and the offending entry.
@@ -42,7 +43,7 @@ _TOP = {"name", "description", "world", "profile", "start", "map", "seed", "modu
         "parameters", "script", "expect"}
 _STEP = {"module", "request", "args", "wait", "timeout", "expect", "id", "sleep", "join"}
 _EXPECT = {"time_max", "no_collision", "min_clearance", "end_pose", "odometry_error_max",
-           "posters_written"}
+           "odometry_error_min", "posters_written"}
 DEFAULT_TIMEOUT = 30.0
 
 
@@ -99,6 +100,7 @@ class Expectations:
     min_clearance: Optional[float] = None
     end_pose: Optional[EndPose] = None
     odometry_error_max: Optional[float] = None
+    odometry_error_min: Optional[float] = None
     posters_written: tuple[str, ...] = ()
 
 
@@ -248,6 +250,7 @@ def _expectations(data: dict[str, Any], origin: str) -> Expectations:
         min_clearance=optional("min_clearance"),
         end_pose=end_pose,
         odometry_error_max=optional("odometry_error_max"),
+        odometry_error_min=optional("odometry_error_min"),
         posters_written=tuple(str(p) for p in data.get("posters_written", ())),
     )
 
