@@ -1,4 +1,4 @@
-"""The ``viz`` node: the run as Foxglove/RViz markers in the ``map`` frame, without TF.
+"""The ``viz`` node: the run as Foxglove/RViz markers in the ``map`` frame, and TF.
 
 Publishes ``/viz/world`` (latched ``visualization_msgs/MarkerArray``: the world's known and
 unknown obstacles and a label naming the world and the robot profile) and ``/viz/robot`` at
@@ -10,6 +10,11 @@ Reads ``/sim/truth`` (the true pose, simulator only), ``/loco/position`` (odomet
 there is no truth), ``/scan``, ``/sonar``, ``/laser/segments`` and ``/us/segments``. Poses in
 ``odom`` are drawn in ``map`` as they are (odom ≈ map in the simulator). All the geometry is
 in :mod:`hilare.viz.live`; this module only converts messages.
+
+Where ``tf2_msgs`` is installed (a ROS install; not the PyPI wheels), it also publishes
+``/tf`` (map -> odom -> base_link at ``rate``; map -> odom is the odometric drift when both
+truth and odometry are known) and ``/tf_static`` (base_link -> laser and -> ``sonar_<i>``,
+the frames of ``/scan`` and ``/sonar``): :mod:`hilare.viz.tf`. ``tf_enabled`` tells which.
 
 ``ros2 run hilare viz --ros-args -p world:=lab -p profile:=hilare2``
 """
@@ -29,6 +34,7 @@ from visualization_msgs.msg import MarkerArray
 from hilare.genom.module import ConfigError
 from hilare.genom.poster import POSTER_QOS, STREAM_QOS
 from hilare.genom.runtime import run_node
+from hilare.models.geometry import Pose2D
 from hilare.models.robot import load_profile
 from hilare.models.world import World
 from hilare.recording.recorder import adapted_qos, message_class
@@ -46,6 +52,7 @@ from hilare.viz.conversions import (
 )
 from hilare.viz.live import LiveScene
 from hilare.viz.scene import WorldSketch
+from hilare.viz.tf import robot_transforms, sensor_transforms, tf_message_class
 from hilare_msgs.msg import RobotPosition, Segments, SimTruth
 
 WORLD_TOPIC = "/viz/world"
@@ -103,6 +110,20 @@ class VizNode(Node):
             FORCE_TOPIC: self._on_force, BAND_TOPIC: self._on_band}
         self._discovery = self.create_timer(DISCOVERY_PERIOD, self._discover)
         self.create_timer(1.0 / rate, self._publish_robot)
+        self._truth: Optional[Pose2D] = None
+        self._odometry: Optional[Pose2D] = None
+        self._tf_pub: Optional[Any] = None
+        publish_tf = bool(declare("publish_tf", True,
+                                  "publish /tf and /tf_static where tf2_msgs is installed"))
+        self._tf_class = tf_message_class() if publish_tf else None
+        self.tf_enabled = self._tf_class is not None
+        if self._tf_class is not None:
+            self._tf_pub = self.create_publisher(self._tf_class, "/tf", QoSProfile(depth=100))
+            static = self.create_publisher(self._tf_class, "/tf_static", POSTER_QOS)
+            static.publish(self._tf_class(transforms=sensor_transforms(
+                profile, time_msg(self._now()))))
+        else:
+            self.get_logger().info("tf2_msgs is not installed: no /tf, markers in map only")
         self.publish_world()
 
     def _sketch(self, t: float) -> WorldSketch:
@@ -113,10 +134,12 @@ class VizNode(Node):
 
     # ----------------------------------------------------------------- inputs
     def _on_truth(self, msg: SimTruth) -> None:
-        self.scene.add_truth(header_seconds(msg), planar_pose(msg))
+        self._truth = planar_pose(msg)
+        self.scene.add_truth(header_seconds(msg), self._truth)
 
     def _on_position(self, msg: RobotPosition) -> None:
-        self.scene.add_odometry(header_seconds(msg), planar_pose(msg))
+        self._odometry = planar_pose(msg)
+        self.scene.add_odometry(header_seconds(msg), self._odometry)
 
     def _on_scan(self, msg: LaserScan) -> None:
         self.scene.add_scan(scan_sample(msg))
@@ -176,7 +199,12 @@ class VizNode(Node):
         if self.world.moving:
             self.scene.sketch = self._sketch(self._now())
             self.publish_world()
-        self.robot_pub.publish(marker_array(self.scene.robot_markers(), time_msg(self._now())))
+        stamp = time_msg(self._now())
+        self.robot_pub.publish(marker_array(self.scene.robot_markers(), stamp))
+        if self._tf_pub is not None and self._tf_class is not None:
+            transforms = robot_transforms(self._truth, self._odometry, stamp)
+            if transforms:
+                self._tf_pub.publish(self._tf_class(transforms=transforms))
 
 
 def main(args: Optional[list[str]] = None) -> int:
