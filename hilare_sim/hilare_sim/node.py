@@ -19,6 +19,7 @@ import math
 import time
 from typing import Any, Optional
 
+import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ROSClock
@@ -191,20 +192,20 @@ class SimNode(Node):
     def _publish_sonars(self, stamp: Any) -> int:
         reading = self.sim.fire_sonars()
         model = self.profile.sonar_model
+        # one message, refilled for each sensor: publish serialises it at once, and building
+        # 32 rclpy messages per cycle cost more than the ray casting
+        msg = Range()
+        msg.header.stamp = stamp
+        msg.radiation_type = Range.ULTRASOUND
+        msg.field_of_view = float(2.0 * model.cone_half_angle)
+        msg.min_range = float(model.range_min)
+        msg.max_range = float(model.range_max)
         sent = 0
-        for pos in range(len(reading.indices)):
-            if not reading.fired[pos]:
-                continue
-            sent += 1
-            msg = Range()
-            msg.header.stamp = stamp
+        for pos in np.flatnonzero(reading.fired):
             msg.header.frame_id = f"sonar_{int(reading.indices[pos])}"
-            msg.radiation_type = Range.ULTRASOUND
-            msg.field_of_view = float(2.0 * model.cone_half_angle)
-            msg.min_range = float(model.range_min)
-            msg.max_range = float(model.range_max)
             msg.range = float(reading.ranges[pos])
             self.sonar_pub.publish(msg)
+            sent += 1
         return sent
 
     def _publish_odom(self, stamp: Any) -> None:

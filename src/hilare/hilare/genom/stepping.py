@@ -73,9 +73,9 @@ class SteppingExecutor(SingleThreadedExecutor):
             return [node for node in self._node_order if node in self._nodes]
 
     def can_execute(self, entity: Any) -> bool:
-        if isinstance(entity, EventHandler):
-            return False
-        return super().can_execute(entity)
+        # called for every entity of every node at every pass: kept to one expression
+        return (entity.__class__ is not EventHandler and not entity._executor_event
+                and entity.callback_group.can_execute(entity))
 
     def _take_subscription(self, sub: Subscription) -> Any:
         taken: list[tuple[Any, ...]] = []
