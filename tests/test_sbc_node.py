@@ -36,6 +36,8 @@ from hilare_msgs.msg import (
 from hilare_sbc.contact import MoveToContact
 from hilare_sbc.corridor import FollowCorridor
 from hilare_sbc.free_space import Arc, Move, Turn
+from hilare_sbc.lose_obstacles import LoseObstacles
+from hilare_sbc.maintain import MaintainPosition
 from hilare_sbc.node import (
     SbcModule,
     SbcReports,
@@ -86,6 +88,11 @@ def test_every_action_kind_converts_to_its_core_request() -> None:
     assert follow.walls[0].vertex.action is VertexAction.SWITCH_WALL
     assert follow.walls[1].vertex.action is VertexAction.END_FOLLOW  # the message default
     assert request_from_msg("follow_corridor", SbcAction(length=3.0)) == FollowCorridor(3.0)
+    assert request_from_msg("maintain_position", SbcAction()) == MaintainPosition(0.05, 1.0)
+    assert request_from_msg("maintain_position", SbcAction(tolerance=0.1, max_travel=0.4)) \
+        == MaintainPosition(0.1, 0.4)
+    assert request_from_msg("lose_obstacles", SbcAction(min_clearance=0.3)) \
+        == LoseObstacles(0.3, 1.0)
 
 
 @pytest.mark.parametrize(("kind", "fields", "message"), [
@@ -97,7 +104,9 @@ def test_every_action_kind_converts_to_its_core_request() -> None:
     ("wall_follow", {"walls": [SbcWall(side="LEFT", follow_distance=0.3,
                                        vertex_type="SQUARE")]}, "CONVEX, CONCAVE or NONE"),
     ("wall_follow", {"walls": []}, "at least one wall"),
-    ("fly", {}, "unknown action kind 'fly'"),
+    ("maintain_position", {"tolerance": 0.5, "max_travel": 0.2}, "must exceed the tolerance"),
+    ("lose_obstacles", {"min_clearance": -0.1}, "clearance must be > 0"),
+    ("fly", {}, "unknown action kind 'fly'.*maintain_position, lose_obstacles"),
 ])
 def test_impossible_parameters_give_the_core_message(kind: str, fields: dict[str, Any],
                                                      message: str) -> None:
@@ -236,6 +245,14 @@ def test_an_abandoned_plan_stops_the_robot() -> None:
     assert result.passed, result.report()
     aborted = result.steps[3]
     assert aborted.report == "ABORTED" and "SBC_WALL_FOLLOW" in aborted.detail
+
+
+def test_lose_obstacles_then_maintain_position_until_abandoned() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "sbc_lose_maintain.yaml"))
+    assert result.passed, result.report()
+    assert result.steps[3].report == "ABORTED"
+    assert re.findall(r"\d+ (SBC_[A-Z_]+) ([A-Z_]+)", result.steps[3].detail) == [
+        ("SBC_LOSE_OBSTACLES", "OK"), ("SBC_MAINTAIN_POSITION", "ABORTED")]
 
 
 def test_an_error_suspends_the_plan_and_resume_goes_on_after_it() -> None:

@@ -67,6 +67,18 @@
       side_switch_length: 0.5            # distance over which a Switch_Side blends the two sides [m].
       concave_turn_speed_fraction: 0.8   # the inside-corner arc has radius ``cruise / (fraction · ...
       no_wall_time: 2.0                  # NO_WALL when no wall is found on the side for this long ...
+    maintain:  # MaintainGains (SBC_MAINTAIN_POSITION, eq. 1.21 attraction)
+      cruise_speed: 0.15                 # return speed far from the point, ``K_g / k_d`` [m/s] ...
+      damping: 3.0                       # ``k_d`` of ``−k_d q̇`` [s⁻¹].
+      limit_distance: 0.3                # ``d_m`` [m].
+      limit_fraction: 0.9                # ``j`` in (0, 1) [-]: the force at d_m is j K_g.
+      rest_speed: 0.02                   # "at rest" for the end of a timed hold [m/s].
+    lose_obstacles:  # LoseObstaclesGains (SBC_LOSE_OBSTACLES, purely repulsive)
+      influence_margin: 0.1              # ``d_i − clearance`` [m] (> 0).
+      k2: 2.0                            # gain of ``p2 = k2/2 (d_i − d)²`` [s⁻²].
+      non_collision: 0.05                # ``d_nc`` [m], sets ``k1 = k2 (π d_i d_nc / 2)²`` ...
+      damping: 2.0                       # ``k_d`` of ``−k_d q̇`` [s⁻¹].
+      cruise_speed: 0.15                 # the push is saturated at ``k_d · cruise`` [m/s].
     wall:  # WallParams
       sector_half_angle: 1.3089969389957472 # half opening of the side sector Ω, centred on ±y [rad].
       track_angle: 0.35                  # a segment matches the predicted wall within this angle ...

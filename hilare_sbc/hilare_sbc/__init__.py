@@ -18,7 +18,9 @@ Modules:
         :mod:`~hilare_sbc.contact` (SBC_MOVE_TO_CONTACT),
         :mod:`~hilare_sbc.parallelize` (SBC_PARALLELIZE),
         :mod:`~hilare_sbc.wall_follow` (SBC_WALL_FOLLOW with wall chaining),
-        :mod:`~hilare_sbc.corridor` (SBC_FOLLOW_CORRIDOR, a proposal).
+        :mod:`~hilare_sbc.corridor` (SBC_FOLLOW_CORRIDOR, a proposal),
+        :mod:`~hilare_sbc.maintain` (SBC_MAINTAIN_POSITION, a proposal),
+        :mod:`~hilare_sbc.lose_obstacles` (SBC_LOSE_OBSTACLES, a proposal).
     :mod:`~hilare_sbc.action`: the shared life cycle (smooth stop before a failure, abort).
     :mod:`~hilare_sbc.plan`: the SBCM sequencer (start, concatenate, abandon, suspend on error).
     :mod:`~hilare_sbc.tunables`: every gain and threshold, one dataclass per action.

@@ -78,6 +78,8 @@ from hilare_sbc.body import RobotModel
 from hilare_sbc.contact import MoveToContact
 from hilare_sbc.corridor import FollowCorridor
 from hilare_sbc.free_space import Arc, Move, MoveLeg, Turn
+from hilare_sbc.lose_obstacles import LoseObstacles
+from hilare_sbc.maintain import MaintainPosition
 from hilare_sbc.observation import Observation, PerceivedSegments, SonarEchoes
 from hilare_sbc.parallelize import Parallelize
 from hilare_sbc.plan import ActionReport, Plan, PlanOutput, PlanStatus
@@ -103,6 +105,12 @@ ACTION_REQUESTS: dict[str, type] = {
     "follow_corridor": SbcFollowCorridor,
 }
 """Single-action execution requests and their action types (the kinds of ``SbcAction``)."""
+PLAN_ONLY_KINDS = ("maintain_position", "lose_obstacles")
+"""Kinds of ``SbcAction`` with no single-action request yet (no .action type of their own):
+they run as plan actions. Their fields (proposal, reusing ``SbcAction``'s): maintain_position
+reads ``tolerance`` (0: 0.05 m) and ``max_travel`` as its maximum displacement (0: 1.0 m) and
+holds the control point where it is until abandoned (no duration field); lose_obstacles reads
+``min_clearance`` as the clearance to reach and ``max_travel`` (0: 1.0 m)."""
 MOTIONS = frozenset({*ACTION_REQUESTS, "plan", "stop"})
 """Every request that drives the robot: each one interrupts the others."""
 RUNNING_STATES = frozenset({S.START, S.EXEC})
@@ -124,6 +132,7 @@ class SbcReports(ReportCatalog, module_number=8):
     LOCAL_MINIMUM = numbered(10)
     ABORTED = numbered(11)
     NO_PLAN = numbered(12)
+    POSITION_LOST = numbered(13)
 
 
 @dataclass
@@ -236,7 +245,12 @@ def request_from_msg(kind: str, msg: Any) -> Any:
     if kind == "follow_corridor":
         return FollowCorridor(msg.length, msg.offset, msg.min_clearance, msg.max_opening,
                               msg.one_wall_time)
-    raise ValueError(f"unknown action kind {kind!r}; kinds: {', '.join(ACTION_REQUESTS)}")
+    if kind == "maintain_position":
+        return MaintainPosition(msg.tolerance or 0.05, msg.max_travel or 1.0)
+    if kind == "lose_obstacles":
+        return LoseObstacles(msg.min_clearance, msg.max_travel or 1.0)
+    kinds = ", ".join([*ACTION_REQUESTS, *PLAN_ONLY_KINDS])
+    raise ValueError(f"unknown action kind {kind!r}; kinds: {kinds}")
 
 
 def requests_from_msgs(actions: Iterable[SbcAction]) -> list[Any]:

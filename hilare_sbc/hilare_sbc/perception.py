@@ -230,7 +230,8 @@ class RepulsionParams:
         return self.k2 * (math.pi * self.d0 * self.non_collision / 2.0) ** 2
 
 
-def _unit_normals(body: FloatArray, obstacle: FloatArray) -> FloatArray:
+def unit_normals(body: FloatArray, obstacle: FloatArray) -> FloatArray:
+    """(K, 2) unit vectors from each obstacle point toward its closest body point."""
     n = body - obstacle
     length = np.hypot(n[:, 0], n[:, 1])
     # an obstacle touching the body: push it away from the obstacle point toward the origin
@@ -261,7 +262,7 @@ def repulsion(
     nearest = math.inf
     if np.any(seg_mask):
         d = percept.seg_distance[seg_mask]
-        normals = _unit_normals(percept.seg_body[seg_mask], percept.seg_obstacle[seg_mask])
+        normals = unit_normals(percept.seg_body[seg_mask], percept.seg_obstacle[seg_mask])
         u = segment_directions(percept.segments[seg_mask])
         # eq. 1.15: heading of the robot (0 in its own frame) relative to the segment line
         alpha = -np.arctan2(u[:, 1], u[:, 0])
@@ -272,7 +273,7 @@ def repulsion(
         nearest = min(nearest, float(d.min()))
     if np.any(pt_mask):
         d = percept.pt_distance[pt_mask]
-        normals = _unit_normals(percept.pt_body[pt_mask], percept.points[pt_mask])
+        normals = unit_normals(percept.pt_body[pt_mask], percept.points[pt_mask])
         force += point_repulsion(d, normals, params.d0, params.k1, params.k2)
         nearest = min(nearest, float(d.min()))
     return force, torque, nearest
@@ -593,4 +594,5 @@ __all__ = [
     "repulsion",
     "side_candidates",
     "task_object_masks",
+    "unit_normals",
 ]

@@ -23,6 +23,8 @@ from hilare_sbc.body import RobotModel
 from hilare_sbc.contact import MoveToContact, MoveToContactAction
 from hilare_sbc.corridor import FollowCorridor, FollowCorridorAction
 from hilare_sbc.free_space import Arc, ArcAction, Move, MoveAction, Turn, TurnAction
+from hilare_sbc.lose_obstacles import LoseObstacles, LoseObstaclesAction
+from hilare_sbc.maintain import MaintainPosition, MaintainPositionAction
 from hilare_sbc.observation import Observation
 from hilare_sbc.parallelize import Parallelize, ParallelizeAction
 from hilare_sbc.status import ActionStatus, InfoValue
@@ -39,6 +41,8 @@ ACTIONS: Mapping[type, ActionFactory] = {
     Parallelize: ParallelizeAction,
     WallFollow: WallFollowAction,
     FollowCorridor: FollowCorridorAction,
+    MaintainPosition: MaintainPositionAction,
+    LoseObstacles: LoseObstaclesAction,
 }
 """Request type → the action class that executes it."""
 

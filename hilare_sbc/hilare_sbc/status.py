@@ -22,7 +22,8 @@ class ActionStatus(enum.Enum):
     CONTACT_NOT_FOUND = "CONTACT_NOT_FOUND"
     """Move to contact: nothing perceived in the task sector within the blind travel."""
     MAX_DISTANCE = "MAX_DISTANCE"
-    """Move to contact: the maximum travel L_max was used up before the contact."""
+    """Move to contact: the maximum travel L_max was used up before the contact; lose
+    obstacles: its maximum travel was used up before the clearance was reached."""
     CONTACT_OUT_OF_TOLERANCE = "CONTACT_OUT_OF_TOLERANCE"
     """Move to contact: came to rest with | |d| - d_c | > Δd (e.g. held back by a repulsion)."""
     NO_WALL = "NO_WALL"
@@ -39,6 +40,9 @@ class ActionStatus(enum.Enum):
     """Follow corridor: only one wall seen for longer than the allowed time."""
     LOCAL_MINIMUM = "LOCAL_MINIMUM"
     """The robot is held in a potential well (eq. 1.23 variant: too little travel)."""
+    POSITION_LOST = "POSITION_LOST"
+    """Maintain position: pushed farther than the maximum displacement, or not back within
+    the tolerance at the end of the hold."""
     ABORTED = "ABORTED"
     """Abandoned by the sequencer or the client; the robot was stopped by damping only."""
 

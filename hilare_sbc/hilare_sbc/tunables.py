@@ -224,6 +224,75 @@ class WallFollowGains:
 
 
 @dataclass(frozen=True)
+class MaintainGains:
+    """SBC_MAINTAIN_POSITION (§3.4, proposal): the attraction of eq. 1.21 plus the repulsion.
+
+    ``U_g = K_g √(d_g² + R²)`` (§1.7.3) pulls the control point back to the held point with
+    a force of norm ``K_g d_g / √(d_g² + R²)``: linear near it, nearly constant far away. The
+    thesis makes R a function of the limit distance d_m: at ``d_m`` the force reaches the
+    fraction ``j = d_m / √(d_m² + R²)`` of ``K_g``, so ``R = d_m √(1/j² − 1)``.
+
+    Attributes:
+        cruise_speed: return speed far from the point, ``K_g / k_d`` [m/s] (Annex C.2).
+        damping: ``k_d`` of ``−k_d q̇`` [s⁻¹].
+        limit_distance: ``d_m`` [m].
+        limit_fraction: ``j`` in (0, 1) [-].
+        rest_speed: "at rest" for the end of a timed hold [m/s].
+    """
+
+    cruise_speed: float = 0.15
+    damping: float = 3.0
+    limit_distance: float = 0.3
+    limit_fraction: float = 0.9
+    rest_speed: float = 0.02
+
+    def __post_init__(self) -> None:
+        _check_positive(self, "cruise_speed", "damping", "limit_distance", "rest_speed")
+        if not 0.0 < self.limit_fraction < 1.0:
+            raise ValueError(f"MaintainGains.limit_fraction must be in (0, 1), got "
+                             f"{self.limit_fraction!r}")
+
+    @property
+    def gain(self) -> float:
+        """``K_g = cruise · k_d`` [m/s²]."""
+        return self.cruise_speed * self.damping
+
+    @property
+    def softening(self) -> float:
+        """``R = d_m √(1/j² − 1)`` [m]."""
+        return self.limit_distance * math.sqrt(1.0 / self.limit_fraction ** 2 - 1.0)
+
+
+@dataclass(frozen=True)
+class LoseObstaclesGains:
+    """SBC_LOSE_OBSTACLES (§3.4, proposal): a purely repulsive potential.
+
+    Every perceived obstacle repels with the point form of the rotational potential,
+    ``p1 + p2`` (eq. 1.16 without the heading weight: the task is to leave, not to turn
+    parallel), of influence distance ``d_i = clearance + influence_margin`` so that the push is
+    still positive where the clearance is reached.
+
+    Attributes:
+        influence_margin: ``d_i − clearance`` [m] (> 0).
+        k2: gain of ``p2 = k2/2 (d_i − d)²`` [s⁻²].
+        non_collision: ``d_nc`` [m], sets ``k1 = k2 (π d_i d_nc / 2)²`` (eq. 1.17 inverted).
+        damping: ``k_d`` of ``−k_d q̇`` [s⁻¹].
+        cruise_speed: the push is saturated at ``k_d · cruise`` so the robot leaves at most
+            this fast (Annex C.2) and stops within ``cruise² / (2 a_max)`` [m/s].
+    """
+
+    influence_margin: float = 0.1
+    k2: float = 2.0
+    non_collision: float = 0.05
+    damping: float = 2.0
+    cruise_speed: float = 0.15
+
+    def __post_init__(self) -> None:
+        _check_positive(self, "influence_margin", "k2", "non_collision", "damping",
+                        "cruise_speed")
+
+
+@dataclass(frozen=True)
 class Tunables:
     """Everything an SBC action needs besides its request parameters."""
 
@@ -232,6 +301,8 @@ class Tunables:
     contact: ContactGains = field(default_factory=ContactGains)
     parallelize: ParallelizeGains = field(default_factory=ParallelizeGains)
     wall_follow: WallFollowGains = field(default_factory=WallFollowGains)
+    maintain: MaintainGains = field(default_factory=MaintainGains)
+    lose_obstacles: LoseObstaclesGains = field(default_factory=LoseObstaclesGains)
     wall: WallParams = field(default_factory=WallParams)
     vertex: VertexParams = field(default_factory=VertexParams)
     repulsion: RepulsionParams = field(default_factory=RepulsionParams)
@@ -246,6 +317,8 @@ class Tunables:
 __all__ = [
     "ContactGains",
     "FreeSpaceGains",
+    "LoseObstaclesGains",
+    "MaintainGains",
     "ParallelizeGains",
     "StopParams",
     "Tunables",
