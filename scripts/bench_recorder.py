@@ -372,7 +372,6 @@ SEQ_OFFSET = 4
 the read-back finds which messages are missing and when."""
 LAG_EVENT_S = 0.1
 STALL_EVENT_S = 0.1
-MAX_EVENTS = 200
 CLUSTER_S = 1.0
 
 
@@ -540,7 +539,7 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
     skipped = [0] * len(streams)
     cpu0, began = time.process_time(), time.monotonic()
     max_lag = 0.0
-    lag_events: list[list[float]] = []
+    lag_by_s: dict[int, float] = {}  # whole seconds since the start -> the worst lag [s]
     if spec["mode"] == "flood":
         end = began + spec["seconds"]
         order = [i for i, s in enumerate(streams) for _ in range(s.burst)]
@@ -564,8 +563,9 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
                 time.sleep(due - now)
                 continue
             max_lag = max(max_lag, now - due)
-            if now - due > LAG_EVENT_S and len(lag_events) < MAX_EVENTS:
-                lag_events.append([round(now - began, 3), round((now - due) * 1000.0, 1)])
+            if now - due > LAG_EVENT_S:
+                second = int(now - began)
+                lag_by_s[second] = max(lag_by_s.get(second, 0.0), now - due)
             # like an rclpy timer: a late tick fires once, the periods it missed are skipped
             # (counted), so that a descheduled publisher does not flush a burst of catch-up
             # messages no module would send
@@ -594,7 +594,8 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
         "max_schedule_lag_ms": max_lag * 1000.0,
         "skipped_ticks": {s.topic: k for s, k in zip(streams, skipped, strict=True) if k},
         "skipped_messages": sum(k * s.burst for s, k in zip(streams, skipped, strict=True)),
-        "lag_events_t_s_ms": lag_events,
+        "lag_events_t_s_ms": [[float(t), round(lag * 1000.0, 1)]
+                              for t, lag in sorted(lag_by_s.items())],
         "sequenced_topics": [s.topic for s, st in zip(streams, stamped, strict=True) if st],
     }))
     node.destroy_node()
@@ -646,8 +647,11 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
             previous = now
             if first is not None and exited_at is None:
                 max_stall = max(max_stall, gap)
-                if gap > STALL_EVENT_S and len(stalls) < MAX_EVENTS:
-                    stalls.append([round(now - first[0], 3), round(gap * 1000.0, 1)])
+                if gap > STALL_EVENT_S:
+                    if stalls and int(now - first[0]) == stalls[-1][0]:
+                        stalls[-1][1] = max(stalls[-1][1], round(gap * 1000.0, 1))
+                    else:
+                        stalls.append([float(int(now - first[0])), round(gap * 1000.0, 1)])
             if count != seen:
                 seen = count
                 last = (now, time.process_time())
@@ -951,17 +955,19 @@ def _events_text(key: str, run: dict[str, Any]) -> str:
         return (f"{len(hits)}, the longest {max(e[1] for e in hits):.0f} ms" if hits
                 else "none")
 
-    text = (f"{key}: publisher ticks more than {LAG_EVENT_S * 1000:.0f} ms late: {len(lags)}"
+    text = (f"{key}: seconds with a publisher tick more than {LAG_EVENT_S * 1000:.0f} ms "
+            f"late: {len(lags)}"
             + (f" (the longest {max(e[1] for e in lags):.0f} ms)" if lags else "")
-            + f"; recorder loop gaps over {STALL_EVENT_S * 1000:.0f} ms: {len(stalls)}"
+            + f"; seconds with a recorder loop gap over {STALL_EVENT_S * 1000:.0f} ms: "
+            f"{len(stalls)}"
             + (f" (the longest {max(e[1] for e in stalls):.0f} ms)" if stalls else "")
             + f"; drop events (gaps in the publication indices of "
             f"{len(pub.get('sequenced_topics', []))} stamped topics, read back): {len(drops)}")
     if drops:
         text += ": " + "; ".join(
             f"at {d['t_start_s']:.1f}-{d['t_end_s']:.1f} s, {d['missing']} missing on "
-            f"{d['topics']} topics (publisher late ticks within {NEAR_S:g} s: "
-            f"{near(lags, d['t_start_s'], d['t_end_s'])}; recorder gaps: "
+            f"{d['topics']} topics (seconds within {NEAR_S:g} s with publisher ticks late: "
+            f"{near(lags, d['t_start_s'], d['t_end_s'])}; with recorder loop gaps: "
             f"{near(stalls, d['t_start_s'], d['t_end_s'])})" for d in drops[:10])
     return text + "."
 
