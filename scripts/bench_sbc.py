@@ -13,7 +13,18 @@ each run (the machine's load varies between runs; a run's p99 shows the step's o
 counts of laser segments, laser points and valid sonar echoes per step, machine info.
 Target: p99 ≤ 1 ms per step.
 
-    scripts/run.sh python scripts/bench_sbc.py [--runs 6] [--warmup 1]
+Then the HVL mission (thesis fig. 4.8, ``hilare_sbc/scenarios/sbc_hvl.yaml``: the go and the
+return plans, 22 actions) in fast mode, timed on the wall clock with its real-time factor
+(simulated / wall time), twice: in the ROS-free harness (the plans read from the scenario
+file, the same world and robot profile), and through ROS in one process
+(:func:`hilare_sim.scenario.run_scenario`: the simulator, Loco, US, Laser and SBC stepped
+together by :class:`hilare_sim.inprocess.InProcessSim`, as fast as the CPU allows).
+
+    scripts/run.sh python scripts/bench_sbc.py [--runs 6] [--warmup 1] [--mission both]
+    scripts/run.sh python scripts/bench_sbc.py --quick --json /tmp/sbc.json
+
+``--quick``: one run, no warm-up, the mission in the harness only. ``--json PATH`` also
+writes the JSON to PATH (it is always printed on stdout).
 """
 
 from __future__ import annotations
@@ -21,12 +32,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from bench_common import machine_info, summarize
 
 from hilare.models.geometry import Pose2D
+from hilare.models.robot import load_profile
+from hilare.models.world import World
 from hilare_sbc.body import RobotModel
 from hilare_sbc.harness import Harness, HarnessConfig, circular_profile, world_of
 from hilare_sbc.plan import Plan, PlanStatus
@@ -35,6 +50,7 @@ from hilare_sbc.wall_follow import OneWall, Vertex, WallFollow
 
 D_W = 0.34
 TARGET_P99_MS = 1.0
+HVL_SCENARIO = Path(__file__).resolve().parents[1] / "hilare_sbc" / "scenarios" / "sbc_hvl.yaml"
 
 WORLD: list[dict[str, Any]] = [
     {"type": "polygon", "points": [[-2, -3.2], [4, -3.2], [4, 0], [-2, 0]]},
@@ -78,11 +94,90 @@ def one_run(seed: int) -> tuple[list[float], list[str], list[tuple[int, int, int
     return durations, phases, counts, status
 
 
+def _scenario_file(name: str) -> Path:
+    path = Path(name)
+    return path if path.is_absolute() else HVL_SCENARIO.parent / path
+
+
+def _plan_messages(actions: list[dict[str, Any]]) -> list[Any]:
+    """``SbcAction`` messages from the scenario file's mappings."""
+    from hilare_msgs.msg import SbcAction, SbcMoveLeg, SbcWall
+
+    out = []
+    for item in actions:
+        fields = {k: (float(v) if isinstance(v, int) and not isinstance(v, bool) else v)
+                  for k, v in item.items() if k not in ("legs", "walls")}
+        legs = [SbcMoveLeg(**{k: float(v) for k, v in leg.items()})
+                for leg in item.get("legs", [])]
+        walls = [SbcWall(**{k: (float(v) if isinstance(v, (int, float)) else v)
+                            for k, v in wall.items()}) for wall in item.get("walls", [])]
+        out.append(SbcAction(legs=legs, walls=walls, **fields))
+    return out
+
+
+def mission_in_harness() -> dict[str, Any]:
+    """The HVL scenario's plans in the ROS-free harness, timed on the wall clock."""
+    from hilare_sbc.node import requests_from_msgs
+    from hilare_sim.scenario_spec import load_scenario
+
+    scenario = load_scenario(HVL_SCENARIO)
+    profile = load_profile(_scenario_file(scenario.profile))
+    plan_steps = [s for s in scenario.script if s.kind == "request" and s.request == "plan"]
+    plan = Plan(RobotModel.from_profile(profile))
+    for step in plan_steps:
+        plan.append(requests_from_msgs(_plan_messages(step.args["actions"])),
+                    task=str(step.args.get("task", "")))
+    x, y, theta = scenario.start
+    harness = Harness(World.from_yaml(_scenario_file(scenario.world)), profile, plan,
+                      Pose2D(x, y, theta), HarnessConfig(seed=scenario.seed, timeout=900.0))
+    started = time.perf_counter()
+    result = harness.run()
+    wall = time.perf_counter() - started
+    end = result.end_pose
+    return {
+        "what": "HVL go + return (22 actions) in the ROS-free harness: sonar ring, laser, "
+                "segmentation, Plan.step, kinematics and collision checks",
+        "sim_time_s": result.duration,
+        "wall_time_s": wall,
+        "realtime_factor": result.duration / wall if wall > 0 else None,
+        "actions": len(result.reports),
+        "all_ok": result.statuses == ["DONE"] * len(plan),
+        "collided": result.collided,
+        "end_distance_to_a_m": math.hypot(end.x - x, end.y - y),
+    }
+
+
+def mission_through_ros() -> dict[str, Any]:
+    """The HVL scenario through ROS in one process (fast mode), timed on the wall clock."""
+    from hilare_sim.scenario import run_scenario
+    from hilare_sim.scenario_spec import load_scenario
+
+    result = run_scenario(load_scenario(HVL_SCENARIO))
+    return {
+        "what": "hilare_sbc/scenarios/sbc_hvl.yaml through ROS in one process: simulator, "
+                "Loco, US, Laser and SBC stepped by InProcessSim (fast mode)",
+        "sim_time_s": result.sim_time,
+        "wall_time_s": result.wall_time,
+        "realtime_factor": (result.sim_time / result.wall_time if result.wall_time > 0
+                            else None),
+        "passed": result.passed,
+    }
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--runs", type=int, default=6, help="timed runs (different seeds)")
     parser.add_argument("--warmup", type=int, default=1, help="untimed runs first")
+    parser.add_argument("--mission", choices=("none", "harness", "ros", "both"),
+                        default=None, help="HVL mission timing (default: both; --quick: "
+                        "harness)")
+    parser.add_argument("--quick", action="store_true",
+                        help="one run, no warm-up, the mission in the harness only")
+    parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args()
+    if args.quick:
+        args.runs, args.warmup = 1, 0
+    mission = args.mission or ("harness" if args.quick else "both")
     for k in range(args.warmup):
         one_run(1000 + k)
     durations: list[float] = []
@@ -123,7 +218,17 @@ def main() -> int:
                              and overall["p99_ms"] <= TARGET_P99_MS),
         "machine": machine_info(),
     }
-    print(json.dumps(report, indent=2))
+    missions: dict[str, Any] = {}
+    if mission in ("harness", "both"):
+        missions["harness"] = mission_in_harness()
+    if mission in ("ros", "both"):
+        missions["ros_in_process"] = mission_through_ros()
+    if missions:
+        report["hvl_mission"] = missions
+    text = json.dumps(report, indent=2)
+    print(text)
+    if args.json is not None:
+        args.json.write_text(text + "\n", encoding="utf-8")
     return 0
 
 

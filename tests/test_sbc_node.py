@@ -219,6 +219,15 @@ def test_lms_mission_with_a_concatenated_plan() -> None:
                                    ("SBC_MOVE", "OK")]
 
 
+@pytest.mark.scenario  # about 100 s of wall time (284 s simulated): `make scenarios`
+@pytest.mark.timeout(600)
+def test_hvl_mission_out_and_back() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "sbc_hvl.yaml"))
+    assert result.passed, result.report()
+    replies = _replies(result, 0) + _replies(result, 1)
+    assert len(replies) == 22 and all(report == "OK" for _, report in replies)
+
+
 @pytest.mark.scenario  # about 65 s of wall time (200 s simulated): `make scenarios`
 @pytest.mark.timeout(400)
 def test_hvtl_mission_two_tasks_on_two_maps() -> None:

@@ -38,6 +38,7 @@ class RobotModel:
     limits: KinematicLimits
     control_point: float
     edges: FootprintEdges = field(init=False, repr=False)
+    _extents: tuple[float, float, float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         fp = np.array(self.footprint, dtype=np.float64)
@@ -55,6 +56,9 @@ class RobotModel:
         fp.setflags(write=False)
         object.__setattr__(self, "footprint", fp)
         object.__setattr__(self, "edges", FootprintEdges.of(fp))
+        # half widths (right, left) and half lengths (back, front), asked every cycle
+        object.__setattr__(self, "_extents", (float(np.max(-fp[:, 1])), float(np.max(fp[:, 1])),
+                                              float(np.max(-fp[:, 0])), float(np.max(fp[:, 0]))))
 
     @classmethod
     def from_profile(cls, profile: RobotProfile) -> RobotModel:
@@ -63,10 +67,14 @@ class RobotModel:
 
     def half_width(self, side_sign: float) -> float:
         """Lateral extent of the body on the left (+1) or right (-1) side [m]."""
+        if side_sign in (1.0, -1.0):
+            return self._extents[1 if side_sign > 0 else 0]
         return float(np.max(side_sign * self.footprint[:, 1]))
 
     def half_length(self, direction_sign: float) -> float:
         """Longitudinal extent of the body forward (+1) or backward (-1) [m]."""
+        if direction_sign in (1.0, -1.0):
+            return self._extents[3 if direction_sign > 0 else 2]
         return float(np.max(direction_sign * self.footprint[:, 0]))
 
     @property
@@ -120,11 +128,20 @@ def _closest(points: FloatArray, starts: FloatArray, deltas: FloatArray, inv_len
     sx, sy = starts[:, 0], starts[:, 1]
     dx, dy = deltas[:, 0], deltas[:, 1]
     t = ((px - sx) * dx + (py - sy) * dy) * inv_length2
-    np.clip(t, 0.0, 1.0, out=t)
+    np.maximum(t, 0.0, out=t)  # clip to [0, 1] in place (np.clip's wrapper costs 2x)
+    np.minimum(t, 1.0, out=t)
     fx = sx + t * dx
     fy = sy + t * dy
     ex, ey = px - fx, py - fy
     return ex * ex + ey * ey, fx, fy
+
+
+def _pairs(x: FloatArray, y: FloatArray) -> FloatArray:
+    """``np.column_stack((x, y))`` for two (N,) arrays, without its generic overhead."""
+    out = np.empty((x.shape[0], 2))
+    out[:, 0] = x
+    out[:, 1] = y
+    return out
 
 
 def _inverse_length2(deltas: FloatArray) -> FloatArray:
@@ -176,10 +193,10 @@ def points_to_body(points: FloatArray, footprint: Body) -> tuple[FloatArray, Flo
     k = np.argmin(d2, axis=1)
     rows = np.arange(points.shape[0])
     best = np.sqrt(d2[rows, k])
-    body = np.column_stack((fx[rows, k], fy[rows, k]))
+    body = _pairs(fx[rows, k], fy[rows, k])
     # only a point within the circumscribed circle can be inside
     near = points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1] <= edges.radius ** 2
-    if np.any(near):
+    if near.any():
         inside = np.zeros(points.shape[0], dtype=bool)
         inside[near] = points_in_polygon(points[near], edges)
         best = np.where(inside, 0.0, best)
@@ -207,14 +224,14 @@ def segments_to_body(
     j = np.argmin(d2_end, axis=1)
     rows = np.arange(2 * k_count)
     d2_end_best = d2_end[rows, j].reshape(2, k_count)
-    body_end = np.column_stack((fx[rows, j], fy[rows, j])).reshape(2, k_count, 2)
+    body_end = _pairs(fx[rows, j], fy[rows, j]).reshape(2, k_count, 2)
     # body vertices against the segments
     seg_d = b - a
     d2_vert, gx, gy = _closest(edges.vertices, a, seg_d, _inverse_length2(seg_d))  # (V, K)
     i = np.argmin(d2_vert, axis=0)
     cols = np.arange(k_count)
     d2_vert_best = d2_vert[i, cols]
-    obs_vert = np.column_stack((gx[i, cols], gy[i, cols]))
+    obs_vert = _pairs(gx[i, cols], gy[i, cols])
     body_vert = edges.vertices[i]
     use_a = d2_end_best[0] <= d2_end_best[1]
     d2_e = np.where(use_a, d2_end_best[0], d2_end_best[1])

@@ -163,12 +163,12 @@ def _segments_to_body_near(segments: FloatArray, robot: RobotModel, body_range: 
     centre, foot = closest_on_segments(np.zeros((1, 2)), segments[:, 0], segments[:, 1])
     centre, foot = centre[0], foot[0]
     near = centre <= robot.edges.radius + body_range
-    if np.all(near):
+    if near.all():
         return segments_to_body(segments, robot.edges)
     dist = centre - robot.edges.radius
     obstacle = foot.copy()
     body = foot * (robot.edges.radius / np.maximum(centre, 1e-12))[:, None]
-    if np.any(near):
+    if near.any():
         d, o, b = segments_to_body(segments[near], robot.edges)
         dist[near], obstacle[near], body[near] = d, o, b
     return dist, obstacle, body
@@ -181,11 +181,11 @@ def _points_to_body_near(points: FloatArray, robot: RobotModel, body_range: floa
         return points_to_body(points, robot.edges)
     centre = np.sqrt(points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1])
     near = centre <= robot.edges.radius + body_range
-    if np.all(near):
+    if near.all():
         return points_to_body(points, robot.edges)
     dist = centre - robot.edges.radius
     body = points * (robot.edges.radius / np.maximum(centre, 1e-12))[:, None]
-    if np.any(near):
+    if near.any():
         d, b = points_to_body(points[near], robot.edges)
         dist[near], body[near] = d, b
     return dist, body
@@ -234,10 +234,12 @@ def unit_normals(body: FloatArray, obstacle: FloatArray) -> FloatArray:
     """(K, 2) unit vectors from each obstacle point toward its closest body point."""
     n = body - obstacle
     length = np.hypot(n[:, 0], n[:, 1])
+    safe = length > 1e-9
+    if safe.all():  # the usual case: no obstacle touches the body
+        return np.asarray(n / np.maximum(length, 1e-12)[:, None], dtype=np.float64)
     # an obstacle touching the body: push it away from the obstacle point toward the origin
     fallback = -obstacle
     fallback_len = np.maximum(np.hypot(fallback[:, 0], fallback[:, 1]), 1e-9)
-    safe = length > 1e-9
     out = np.where(safe[:, None], n / np.maximum(length, 1e-12)[:, None],
                    fallback / fallback_len[:, None])
     return np.asarray(out, dtype=np.float64)
@@ -260,7 +262,7 @@ def repulsion(
     force = np.zeros(2)
     torque = 0.0
     nearest = math.inf
-    if np.any(seg_mask):
+    if seg_mask.any():
         d = percept.seg_distance[seg_mask]
         normals = unit_normals(percept.seg_body[seg_mask], percept.seg_obstacle[seg_mask])
         u = segment_directions(percept.segments[seg_mask])
@@ -271,7 +273,7 @@ def repulsion(
         force += f
         torque += params.torque_gain * t
         nearest = min(nearest, float(d.min()))
-    if np.any(pt_mask):
+    if pt_mask.any():
         d = percept.pt_distance[pt_mask]
         normals = unit_normals(percept.pt_body[pt_mask], percept.points[pt_mask])
         force += point_repulsion(d, normals, params.d0, params.k1, params.k2)
@@ -527,9 +529,9 @@ class WallTracker:
             & (lengths >= self.params.min_length)
         )
         laser_source = percept.source == LASER
-        if np.any(matched & laser_source):
+        if (matched & laser_source).any():
             matched &= laser_source
-        if not np.any(matched):
+        if not matched.any():
             return WallView(pred, False, None, -1, matched)
         idx = np.flatnonzero(matched)
         segs = segs[idx]
@@ -554,9 +556,9 @@ class WallTracker:
         laser = laser_source[idx]
         laser_extent: Optional[tuple[float, float]] = None
         laser_intervals: tuple[tuple[float, float], ...] = ()
-        if np.any(laser):
+        if laser.any():
             laser_extent, laser_intervals = self._extent(line, segs[laser])
-        extent = laser_extent if np.all(laser) else self._extent(line, segs)[0]
+        extent = laser_extent if laser.all() else self._extent(line, segs)[0]
         main = int(idx[int(np.argmax(weights))])
         return WallView(line, True, extent, main, matched, laser_extent, laser_intervals)
 

@@ -158,7 +158,7 @@ def rotational_repulsion(
         ``(force (2,), torque)`` in the robot frame.
     """
     near = distances < d0
-    if not np.any(near):
+    if not near.any():
         return np.zeros(2), 0.0
     d = np.maximum(distances[near], 1e-6)
     a = alphas[near]

@@ -2,8 +2,9 @@
 # plan from A to B (three walls chained on the fly, a corridor wall followed past the
 # unmodelled Note2 box), then the return plan. Angle signs as the digest resolved them; d_c
 # 0.15 m instead of the printed 0.07 (the digest's "known issue": after an oblique 7 cm contact
-# the ideal turn and arc bring a disc robot within about 1 cm of the wall). About 280 s of
-# simulated time (5.5 min of wall time here), so not in tests/test_sbc_node.py; run it with
+# the ideal turn and arc bring a disc robot within about 1 cm of the wall). About 284 s of
+# simulated time (103 s of wall time on the loaded 2-core machine, in-process stepping), so
+# in tests/test_sbc_node.py under `make scenarios` only; or run it with
 # `hilare scenario run hilare_sbc/scenarios/sbc_hvl.yaml`. Measured: all 22 replies OK, no
 # collision (smallest clearance 0.062 m, past the Note2 box), back 0.42 m from A.
 name: sbc_hvl
