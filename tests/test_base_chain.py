@@ -222,3 +222,45 @@ def test_loco_speed_limits_and_set_position(run: InProcessSim) -> None:
     bad = loco.call("set_position", LocoSetPosition, x=math.nan, y=0.0, theta=0.0)
     run.run_until(bad, 2.0, "refusal")
     assert bad.result().report.name == "INVALID_PARAMETER"
+
+
+def test_loco_serves_a_fresh_velocity_reference_before_its_next_period(
+        run: InProcessSim) -> None:
+    """A reference arriving between Loco's periods is commanded at once (within the
+    accelerations over the time since the last command), not at the next period."""
+    from geometry_msgs.msg import Twist
+
+    from hilare.genom.poster import PosterWriter
+    from hilare_msgs.action import LocoTrack
+    from hilare_msgs.msg import Reference
+
+    loco = ModuleClient(run.executive, "loco")
+    commands: list[tuple[float, float]] = []
+    run.executive.create_subscription(
+        Twist, "/cmd_vel", lambda m: commands.append((run.time, m.linear.x)), 10)
+    ref_poster = PosterWriter(run.executive, "/test/vref", Reference)
+    wait_discovery(run, lambda: loco.action_client("track", LocoTrack).server_is_ready())
+    run.run_for(0.2)
+
+    def command(v: float) -> None:
+        ref_poster.write(Reference(v=v, w=0.0, pose_valid=False), stamp=run.sim.sim_time())
+
+    command(0.0)
+    track = loco.send("track", LocoTrack, poster="/test/vref", max_age=0.3)
+    for k in range(100):  # 1 s at rest under the track, a reference every 50 ms as Avoid's
+        if k % 5 == 0:
+            command(0.0)
+        run.step()
+    assert not track.final.done()
+    # a step after Loco's last command (its 25 ms timer fires 20 and 30 ms apart here)
+    last = commands[-1][0]
+    while run.time < last + 0.01 - 1e-9:
+        run.step()
+    assert commands[-1][0] == last
+    before = len(commands)
+    command(0.3)  # written between two of Loco's periods
+    run.spin_idle()  # the same instant: no step, no timer due
+    assert len(commands) == before + 1, "the reference was not commanded at once"
+    served = commands[-1][1]
+    a_max = run.loco.limits.a_max
+    assert 0.0 < served <= a_max * (run.time - last) + 1e-9, (commands[-4:], run.time)

@@ -2,10 +2,12 @@
 
 Each new ``/scan`` (``sensor_msgs/LaserScan``) is checked (sizes, angles), segmented
 ([K] §1.7.2: continuity split, least-squares fits under a mean-squared-distance bound,
-leftover points kept as point obstacles) and stored in ``base_link`` with the robot position
-at acquisition. Every period the stored segments are re-expressed in the current robot frame
-([K] annex B.3: the dated poster lets a client re-segment only after a fresh acquisition) and
-written to ``/laser/segments``. Without a fresh scan nothing is written.
+leftover points kept as point obstacles), stored in ``base_link`` with the robot position
+at acquisition, and written to ``/laser/segments`` at once: a new obstacle reaches Avoid one
+hop after the scan, not up to a period later. Between scans, every period, the stored
+segments are re-expressed in the current robot frame ([K] annex B.3: the dated poster lets a
+client re-segment only after a fresh acquisition) and written again. Without a scan younger
+than ``max_scan_age`` nothing is written.
 """
 
 from __future__ import annotations
@@ -81,18 +83,18 @@ class LaserModule(GenomModule[LaserConfig]):
         self.stored: Optional[StoredScan] = None
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
-        self._latest: Optional[LaserScan] = None
         self.create_subscription(LaserScan, "/scan", self._on_scan, QoSProfile(depth=5))
         self.segments_poster = self.add_poster("segments", Segments)
         self.add_task("segmentation", self.config.period, permanent=self._permanent)
 
     def _on_scan(self, msg: LaserScan) -> None:
-        self._latest = msg  # processed by the task, not here
+        if self._segment(msg):
+            self._write(self.now_seconds())
 
     def _permanent(self, now: float) -> None:
-        msg, self._latest = self._latest, None
-        if msg is not None:
-            self._segment(msg)
+        self._write(now)
+
+    def _write(self, now: float) -> None:
         stored = self.stored
         if stored is None or now - stored.stamp > self.config.max_scan_age:
             return
@@ -100,7 +102,8 @@ class LaserModule(GenomModule[LaserConfig]):
                                    stamp=Time(nanoseconds=round(now * 1e9),
                                               clock_type=self.get_clock().clock_type))
 
-    def _segment(self, msg: LaserScan) -> None:
+    def _segment(self, msg: LaserScan) -> bool:
+        """Segment and store ``msg``; False when it is rejected."""
         angles = scan_angles(msg)
         if angles is None:
             self.scans_rejected += 1
@@ -108,7 +111,7 @@ class LaserModule(GenomModule[LaserConfig]):
                 f"scan rejected: {len(msg.ranges)} ranges do not fit angle_min "
                 f"{msg.angle_min}, angle_max {msg.angle_max}, increment {msg.angle_increment} "
                 f"({self.scans_rejected} so far)", throttle_duration_sec=5.0)
-            return
+            return False
         ranges = np.asarray(msg.ranges, dtype=np.float64)
         ranges = np.where((ranges < msg.range_min) | (ranges > msg.range_max), np.nan, ranges)
         result = segment_scan(angles, ranges)
@@ -122,6 +125,7 @@ class LaserModule(GenomModule[LaserConfig]):
             robot=self.position.value, segments=segments, points=points,
             rejected=int(result.n_invalid))
         self.scans_segmented += 1
+        return True
 
     def _expressed_now(self, stored: StoredScan) -> Segments:
         """The stored segments in the current robot frame (odometric motion since acquisition)."""

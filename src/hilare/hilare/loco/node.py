@@ -87,6 +87,7 @@ class LocoModule(GenomModule[LocoConfig]):
         self.v_cmd = 0.0
         self.w_cmd = 0.0
         self.commanding = False
+        self._commanded_at: Optional[float] = None
         self.odom: PosterReader[Odometry] = PosterReader(self, "/odom", Odometry,
                                                          qos=STREAM_QOS)
         self.position_poster = self.add_poster("position", RobotPosition)
@@ -150,6 +151,7 @@ class LocoModule(GenomModule[LocoConfig]):
     def _command(self, v: float, w: float) -> None:
         self.v_cmd, self.w_cmd = v, w
         self.commanding = True
+        self._commanded_at = self.now_seconds()
         self._publish_cmd()
 
     def _no_odometry(self, act: Activity) -> ActivityState:
@@ -167,8 +169,28 @@ class LocoModule(GenomModule[LocoConfig]):
         return None
 
     def _track_start(self, act: Activity) -> ActivityState:
-        act.data.reader = self.add_reader(act.goal.poster, Reference)
+        act.data.reader = self.add_reader(act.goal.poster, Reference,
+                                          on_update=lambda ref: self._serve_at_once(act, ref))
         return S.EXEC
+
+    def _serve_at_once(self, act: Activity, ref: Reference) -> None:
+        """Command a fresh reference when it arrives, between control periods: the base starts
+        braking or swerving one hop after Avoid (or Pilo) decided it, not up to a period
+        later. The checks that end the activity (staleness, tracking lost, the last
+        reference) stay with the period's codel, which re-commands from the same reference."""
+        if (act.state is not S.EXEC or ref.last
+                or not all(math.isfinite(x) for x in (ref.x, ref.y, ref.theta, ref.v, ref.w))):
+            return
+        current = self.pose()
+        if current is None:
+            return
+        self._command(*self._limited(*self._reference_command(current[0], ref)))
+
+    def _reference_command(self, pose: Pose2D, ref: Reference) -> tuple[float, float]:
+        if not ref.pose_valid:
+            return ref.v, ref.w
+        gains = TrackingGains(self.config.k_x, self.config.k_y, self.config.k_theta)
+        return tracking_command(pose, Pose2D(ref.x, ref.y, ref.theta), ref.v, ref.w, gains)
 
     def _track_main(self, act: Activity) -> ActivityState:
         current = self.pose()
@@ -190,11 +212,9 @@ class LocoModule(GenomModule[LocoConfig]):
         if not all(math.isfinite(x) for x in (ref.x, ref.y, ref.theta, ref.v, ref.w)):
             return self._stop_with(act, ReportCatalog.INVALID_PARAMETER.with_message(
                 f"{act.goal.poster} carries a non-finite reference"))
-        gains = TrackingGains(self.config.k_x, self.config.k_y, self.config.k_theta)
+        v_cmd, w_cmd = self._reference_command(pose, ref)
         if ref.pose_valid:
-            target = Pose2D(ref.x, ref.y, ref.theta)
-            v_cmd, w_cmd = tracking_command(pose, target, ref.v, ref.w, gains)
-            e_x, e_y, e_theta = tracking_error(pose, target)
+            e_x, e_y, e_theta = tracking_error(pose, Pose2D(ref.x, ref.y, ref.theta))
             distance = math.hypot(e_x, e_y)
             act.feedback.position_error = distance
             act.feedback.heading_error = e_theta
@@ -205,18 +225,23 @@ class LocoModule(GenomModule[LocoConfig]):
             if ref.last and distance <= self.config.goal_tolerance and abs(ref.v) < 1e-3:
                 act.output.final_position = self.position_poster.last or RobotPosition()
                 return S.END
-        else:
-            v_cmd, w_cmd = ref.v, ref.w
-            if ref.last:
-                return S.END
+        elif ref.last:
+            return S.END
         act.progress()
         self._command(*self._limited(v_cmd, w_cmd))
         return S.EXEC
 
     def _limited(self, v_cmd: float, w_cmd: float) -> tuple[float, float]:
         """Saturate relative to the last command sent, not to the measured speeds: those lag
-        by the odometry period and a second limiter would halve the accelerations."""
-        return saturate(v_cmd, w_cmd, self.v_cmd, self.w_cmd, self.limits, self.config.period)
+        by the odometry period and a second limiter would halve the accelerations. The time
+        since that command bounds the change, so that a reference served between periods and
+        the period's own command together keep the accelerations; it is capped at two
+        periods, so that a command after a pause does not jump (a timer on a coarser clock,
+        the simulator's 10 ms steps, fires 25 ms periods 20 and 30 ms apart)."""
+        now = self.now_seconds()
+        dt = self.config.period if self._commanded_at is None else min(
+            2.0 * self.config.period, max(0.0, now - self._commanded_at))
+        return saturate(v_cmd, w_cmd, self.v_cmd, self.w_cmd, self.limits, dt)
 
     def _stop_with(self, act: Activity, report: Report) -> ActivityState:
         act.report = report
