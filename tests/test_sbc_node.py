@@ -104,6 +104,8 @@ def test_every_action_kind_converts_to_its_core_request() -> None:
     ("wall_follow", {"walls": [SbcWall(side="LEFT", follow_distance=0.3,
                                        vertex_type="SQUARE")]}, "CONVEX, CONCAVE or NONE"),
     ("wall_follow", {"walls": []}, "at least one wall"),
+    ("wall_follow", {"walls": [SbcWall(side="LEFT", follow_distance=0.3)],
+                     "vertex_detection": "servoed"}, "servoed shot mode"),
     ("maintain_position", {"tolerance": 0.5, "max_travel": 0.2}, "must exceed the tolerance"),
     ("lose_obstacles", {"min_clearance": -0.1}, "clearance must be > 0"),
     ("fly", {}, "unknown action kind 'fly'.*maintain_position, lose_obstacles"),

@@ -95,6 +95,13 @@
       corner_reach: 0.5                  # a concave frontal segment must come within this of the ...
       track_min_abscissa: 0.6            # a tracked vertex is re-estimated only while it is at ...
       min_incidence: 0.20943951023931956 # a laser wall end seen under a smaller angle to the wall ...
+    servoed:  # ServoedParams (servoed laser vertex search, annex B.3 method 2)
+      step: 0.5                          # the aim climbs this far ahead of the farthest hit [m].
+      resolution: 0.02                   # bracket width at which the end is taken as found [m].
+      hit_tolerance: 0.1                 # a return within this of the line (across it) is a hit [m].
+      max_range: 4.0                     # farthest aim from the laser [m] ...
+      max_azimuth: 1.7453292519943295    # the platform turns within ± this [rad].
+      max_opening: 0.3                   # the confirming shot is aimed this far past the end [m].
     repulsion:  # RepulsionParams
       d0: 0.3                            # influence (clearing) distance, body clearance [m].
       k2: 0.8                            # gain of the steering term p2 [N/m at unit mass].

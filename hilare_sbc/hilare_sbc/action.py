@@ -48,6 +48,8 @@ class Action(abc.ABC):
         self.status = ActionStatus.RUNNING
         self.phase = "READY"
         self.info: dict[str, InfoValue] = {}
+        self.laser_azimuth: Optional[float] = None
+        """The azimuth the action asks of the servoed laser this cycle (None: none)."""
         self._pending: Optional[ActionStatus] = None
         self._pending_info: dict[str, InfoValue] = {}
         self._first_step = True
@@ -73,6 +75,7 @@ class Action(abc.ABC):
         self.status = ActionStatus.RUNNING
         self.phase = "START"
         self.info = {}
+        self.laser_azimuth = None
         self._pending = None
         self._pending_info = {}
         self._first_step = True
@@ -118,7 +121,7 @@ class Action(abc.ABC):
         if self._pending is not None:
             return self._stopping(dt)
         return ActionOutput(self.integrator.v, self.integrator.w, self.status, self.phase,
-                            dict(self.info))
+                            dict(self.info), self.laser_azimuth)
 
     def _stopping(self, dt: float) -> ActionOutput:
         stop = self.tunables.stop

@@ -17,7 +17,7 @@ from typing import Union
 import numpy as np
 from numpy.typing import NDArray
 
-from hilare.models.geometry import FloatArray
+from hilare.models.geometry import FloatArray, Pose2D
 from hilare.models.kinematics import KinematicLimits
 from hilare.models.robot import RobotProfile
 
@@ -32,11 +32,13 @@ class RobotModel:
         footprint: (V, 2) body polygon in ``base_link`` [m] (origin: middle of the wheel axle).
         limits: speed and acceleration bounds.
         control_point: ``l_c``, offset of ``P_c`` ahead of the axle centre [m] (> 0, §1.5).
+        laser_mount: the laser's pose in ``base_link`` (servoed shots are aimed from it).
     """
 
     footprint: FloatArray
     limits: KinematicLimits
     control_point: float
+    laser_mount: Pose2D = field(default_factory=Pose2D)
     edges: FootprintEdges = field(init=False, repr=False)
     _extents: tuple[float, float, float, float] = field(init=False, repr=False)
 
@@ -63,7 +65,8 @@ class RobotModel:
     @classmethod
     def from_profile(cls, profile: RobotProfile) -> RobotModel:
         """The model of a robot profile (its footprint, limits and control-point distance)."""
-        return cls(profile.footprint, profile.limits, profile.control_point_distance)
+        return cls(profile.footprint, profile.limits, profile.control_point_distance,
+                   profile.laser.mount)
 
     def half_width(self, side_sign: float) -> float:
         """Lateral extent of the body on the left (+1) or right (-1) side [m]."""

@@ -5,7 +5,8 @@ Each cycle (``dt``, the 50 ms of the US poster) the harness
 1. fires the sonar ring (:class:`hilare.models.sensors.SonarRing`, seeded noise) from the true
    pose and builds the ``/us/echos`` and ``/us/segments`` contents the US module would publish
    (per-side segments by :func:`hilare.models.segmentation.segment_sonar_sides`);
-2. every ``laser_period`` scans the laser (:class:`hilare.models.sensors.LaserModel`) and
+2. every ``laser_period`` scans the laser (or, in servoed mode, fires one shot per cycle
+   along the azimuth the plan asked: annex B.3) (:class:`hilare.models.sensors.LaserModel`) and
    segments it (:func:`hilare.models.segmentation.segment_scan`), then re-expresses the stored
    segments in the current robot frame by odometry every cycle, as the Laser module does;
 3. hands the odometric pose and those perceptions to :meth:`hilare_sbc.plan.Plan.step`;
@@ -29,7 +30,7 @@ from typing import Any, Optional, Union
 import numpy as np
 from numpy.typing import NDArray
 
-from hilare.models import kinematics
+from hilare.models import kinematics, raycast
 from hilare.models.collision import clearance, collides
 from hilare.models.geometry import FloatArray, Pose2D
 from hilare.models.kinematics import DiffDriveState, Odometry
@@ -38,7 +39,7 @@ from hilare.models.segmentation import segment_scan, segment_sonar_sides
 from hilare.models.sensors import LaserModel, SonarRing
 from hilare.models.world import World
 from hilare_sbc.body import RobotModel
-from hilare_sbc.observation import Observation, PerceivedSegments, SonarEchoes
+from hilare_sbc.observation import LaserShot, Observation, PerceivedSegments, SonarEchoes
 from hilare_sbc.plan import ActionReport, Plan, PlanOutput, PlanStatus
 from hilare_sbc.tunables import Tunables
 
@@ -107,6 +108,9 @@ class HarnessConfig:
         laser_period: laser scan period [s].
         use_sonar: simulate the sonar ring (echoes and per-side segments).
         use_laser: simulate the laser (segments and points).
+        servoed_laser: simulate the laser in servoed shot mode instead (annex B.3): each
+            cycle one shot along the azimuth the plan asked the cycle before (exclusive with
+            ``use_laser``: the laser does not scan meanwhile).
         seed: noise seed; None for noise-free sensors.
         timeout: give up after this much simulated time [s].
     """
@@ -115,6 +119,7 @@ class HarnessConfig:
     laser_period: float = 0.1
     use_sonar: bool = True
     use_laser: bool = True
+    servoed_laser: bool = False
     seed: Optional[int] = 0
     timeout: float = 120.0
 
@@ -125,6 +130,9 @@ class HarnessConfig:
                 raise ValueError(f"harness {name} must be finite and > 0, got {value!r}")
         if self.laser_period < self.dt - 1e-12:
             raise ValueError("harness laser_period must be >= dt")
+        if self.servoed_laser and self.use_laser:
+            raise ValueError("harness servoed_laser replaces the laser scans: set use_laser "
+                             "False")
 
 
 @dataclass(frozen=True)
@@ -215,6 +223,8 @@ class Harness:
         self.last_observation: Optional[Observation] = None
         self.last_step_duration = 0.0
         """Wall-clock duration of the last :meth:`Plan.step` [s] (for benchmarks only)."""
+        self._azimuth: Optional[float] = None
+        self.shots = 0
 
     # -- sensors ----------------------------------------------------------------------------
 
@@ -263,6 +273,22 @@ class Harness:
         pts = motion.transform_points(mem.points) if mem.points.size else mem.points
         return PerceivedSegments(segs, pts)
 
+    def _shot(self) -> Optional[LaserShot]:
+        """One servoed shot along the azimuth asked last cycle (annex B.3), or None."""
+        if not self.config.servoed_laser or self._azimuth is None:
+            return None
+        spec = self.profile.laser
+        laser = self.state.pose.compose(spec.mount)
+        hits = raycast.cast(np.array([laser.x, laser.y]), [laser.theta + self._azimuth],
+                            self.world.segments(self.time), spec.range_max)
+        r = float(hits.ranges[0])
+        if math.isfinite(r) and self.rng is not None:
+            r += float(self.rng.normal(0.0, spec.sigma))
+        if not spec.range_min <= r <= spec.range_max:
+            r = math.inf
+        self.shots += 1
+        return LaserShot(self._azimuth, r, self.odometry.pose)
+
     def observe(self) -> Observation:
         """What SBC sees now."""
         echoes, sonar_segments = self._sonar()
@@ -273,6 +299,7 @@ class Harness:
             sonar=echoes,
             laser=self._laser_view(),
             sonar_segments=sonar_segments,
+            shot=self._shot(),
         )
 
     # -- stepping ---------------------------------------------------------------------------
@@ -286,6 +313,7 @@ class Harness:
         started = time.perf_counter()
         out = self.plan.step(obs, dt, self.time)
         self.last_step_duration = time.perf_counter() - started
+        self._azimuth = out.laser_azimuth
         self.last_observation = obs
         self.last_output = out
         new = kinematics.step(self.state, out.v, out.w, dt, self.profile.limits)

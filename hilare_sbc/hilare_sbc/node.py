@@ -237,11 +237,13 @@ def request_from_msg(kind: str, msg: Any) -> Any:
         return Parallelize(msg.theta_min, _enum(Side, msg.side, "Parallelize side"))
     if kind == "wall_follow":
         walls = tuple(_wall_from_msg(w, k) for k, w in enumerate(msg.walls))
+        detection = _enum(VertexDetection, msg.vertex_detection or "AUTO", "vertex_detection")
+        if detection is VertexDetection.SERVOED:
+            raise ValueError("vertex_detection SERVOED needs the Laser module's servoed shot "
+                             "mode (azimuth and shot posters), which has no interface yet")
         return WallFollow(walls, msg.max_opening,
                           _enum(DwReference, msg.dw_reference or "BODY", "dw_reference"),
-                          _enum(VertexDetection, msg.vertex_detection or "AUTO",
-                                "vertex_detection"),
-                          _optional(msg.max_approach_angle))
+                          detection, _optional(msg.max_approach_angle))
     if kind == "follow_corridor":
         return FollowCorridor(msg.length, msg.offset, msg.min_clearance, msg.max_opening,
                               msg.one_wall_time)

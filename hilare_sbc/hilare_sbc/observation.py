@@ -125,6 +125,29 @@ class PerceivedSegments:
                    np.zeros((0, 2)) if points is None else np.asarray(points, dtype=np.float64))
 
 
+@dataclass(frozen=True)
+class LaserShot:
+    """One servoed shot (the Laser module's shot poster, servoed mode; annex B.3).
+
+    Attributes:
+        azimuth: direction of the beam in the laser frame [rad].
+        range: measured range [m]; ``inf`` when nothing returned within range.
+        pose: odometric robot pose when the shot was taken.
+    """
+
+    azimuth: float
+    range: float
+    pose: Pose2D
+
+    def __post_init__(self) -> None:
+        if not math.isfinite(self.azimuth):
+            raise ValueError(f"shot azimuth must be finite, got {self.azimuth!r}")
+        if math.isnan(self.range) or self.range <= 0.0:
+            raise ValueError(f"shot range must be > 0 (inf: no return), got {self.range!r}")
+        if not self.pose.is_finite:
+            raise ValueError("shot pose must be finite")
+
+
 @dataclass(frozen=True, eq=False)
 class Observation:
     """Everything one SBC step reads.
@@ -136,6 +159,8 @@ class Observation:
         sonar: the last sonar acquisition, or None.
         laser: laser segments and points in the current robot frame, or None.
         sonar_segments: the US module's per-side segments, or None.
+        shot: the last servoed laser shot (the reply to the azimuth asked last cycle), or
+            None.
     """
 
     pose: Pose2D
@@ -144,6 +169,7 @@ class Observation:
     sonar: Optional[SonarEchoes] = None
     laser: Optional[PerceivedSegments] = None
     sonar_segments: Optional[PerceivedSegments] = None
+    shot: Optional[LaserShot] = None
 
     def __post_init__(self) -> None:
         if not self.pose.is_finite:
@@ -152,4 +178,4 @@ class Observation:
             raise ValueError(f"speeds must be finite, got v={self.v!r}, w={self.w!r}")
 
 
-__all__ = ["Observation", "PerceivedSegments", "SonarEchoes"]
+__all__ = ["LaserShot", "Observation", "PerceivedSegments", "SonarEchoes"]

@@ -109,6 +109,8 @@ class PlanOutput:
     phase: str
     info: Mapping[str, InfoValue]
     finished: tuple[ActionReport, ...] = ()
+    laser_azimuth: Optional[float] = None
+    """The servoed laser's next azimuth asked by the running action (None: none)."""
 
 
 @dataclass
@@ -233,7 +235,7 @@ class Plan:
         assert self._action is not None
         out = self._action.step(observation, dt, now)
         if not out.status.final:
-            return self._output(out.v, out.w, out.info, finished)
+            return self._output(out.v, out.w, out.info, finished, out.laser_azimuth)
         report = self._report(observation.pose, now)
         finished.append(report)
         if self._abandoning:
@@ -251,7 +253,7 @@ class Plan:
                 if nxt.status.failed:
                     self.status = PlanStatus.SUSPENDED
                 return self._output(0.0, 0.0, nxt.info, finished)
-            return self._output(nxt.v, nxt.w, nxt.info, finished)
+            return self._output(nxt.v, nxt.w, nxt.info, finished, nxt.laser_azimuth)
         return self._output(0.0, 0.0, out.info, finished)
 
     def _dispatch(self, observation: Observation, now: float) -> bool:
@@ -284,9 +286,11 @@ class Plan:
         return report
 
     def _output(self, v: float, w: float, info: Mapping[str, InfoValue],
-                finished: list[ActionReport]) -> PlanOutput:
+                finished: list[ActionReport], laser_azimuth: Optional[float] = None
+                ) -> PlanOutput:
         index, name, phase = self.progress()
-        return PlanOutput(v, w, self.status, index, name, phase, dict(info), tuple(finished))
+        return PlanOutput(v, w, self.status, index, name, phase, dict(info), tuple(finished),
+                          laser_azimuth)
 
 
 __all__ = [

@@ -11,7 +11,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Union
+from typing import Optional, Union
 
 
 class ActionStatus(enum.Enum):
@@ -116,6 +116,8 @@ class ActionOutput:
         status: ``RUNNING`` or the final reply.
         phase: name of the current phase (``"ACCELERATE"``, ``"FOLLOW"``, ``"SWITCH"``...).
         info: progress numbers (distances, angles, switching-function values) keyed by name.
+        laser_azimuth: the servoed laser's next azimuth [rad, laser frame], or None when
+            the action does not steer the laser (annex B.3 servoed acquisition).
     """
 
     v: float
@@ -123,6 +125,7 @@ class ActionOutput:
     status: ActionStatus
     phase: str
     info: Mapping[str, InfoValue] = field(default_factory=dict)
+    laser_azimuth: Optional[float] = None
 
 
 __all__ = [

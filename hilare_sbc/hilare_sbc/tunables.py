@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 
 from hilare_sbc.control import LocalMinimumParams
 from hilare_sbc.perception import PerceptionParams, RepulsionParams, WallParams
+from hilare_sbc.servoed import ServoedParams
 from hilare_sbc.vertex import VertexParams
 
 
@@ -305,6 +306,7 @@ class Tunables:
     lose_obstacles: LoseObstaclesGains = field(default_factory=LoseObstaclesGains)
     wall: WallParams = field(default_factory=WallParams)
     vertex: VertexParams = field(default_factory=VertexParams)
+    servoed: ServoedParams = field(default_factory=ServoedParams)
     repulsion: RepulsionParams = field(default_factory=RepulsionParams)
     perception: PerceptionParams = field(default_factory=PerceptionParams)
     local_minimum: LocalMinimumParams = field(default_factory=LocalMinimumParams)

@@ -72,6 +72,7 @@ from hilare_sbc.potentials import (
     saturated_spring,
     turn_switch,
 )
+from hilare_sbc.servoed import ServoedVertexSearch
 from hilare_sbc.status import ActionStatus, InfoValue, Side, VertexAction, VertexType
 from hilare_sbc.tunables import Tunables, WallFollowGains
 from hilare_sbc.vertex import (
@@ -106,6 +107,9 @@ class VertexDetection(enum.Enum):
     AUTO = "AUTO"
     LASER = "LASER"
     SONAR = "SONAR"
+    SERVOED = "SERVOED"
+    """Servoed laser shots along the sonar wall (annex B.3 method 2, :mod:`hilare_sbc.servoed`);
+    needs the shot input (``Observation.shot``) and steers the laser's azimuth."""
 
 
 @dataclass(frozen=True)
@@ -237,7 +241,8 @@ class WallFollow:
             raise ValueError(f"dw_reference must be BODY or CENTER, got {self.dw_reference!r}")
         if not isinstance(self.vertex_detection, VertexDetection):
             raise ValueError(
-                f"vertex_detection must be AUTO, LASER or SONAR, got {self.vertex_detection!r}"
+                f"vertex_detection must be AUTO, LASER, SONAR or SERVOED, got "
+                f"{self.vertex_detection!r}"
             )
         if self.max_approach_angle is not None:
             check_positive("WallFollow max_approach_angle (α_m)", self.max_approach_angle)
@@ -314,6 +319,8 @@ class WallFollowAction(Action):
         self._last_pose = pose
         self._acquire_deadline = now
         self._min_switch_speed = math.inf
+        self._servoed = ServoedVertexSearch(self.robot.laser_mount, self.tunables.servoed)
+        self._servoed_wall = 0
 
     def _begin(self, pose: Pose2D, now: float) -> None:
         self.events = []
@@ -387,6 +394,7 @@ class WallFollowAction(Action):
     # -- the cycle --------------------------------------------------------------------------
 
     def _advance(self, observation: Observation, dt: float, now: float) -> None:
+        self.laser_azimuth = None  # asked again below only while a servoed search runs
         pose = observation.pose
         step = np.array([pose.x - self._last_pose.x, pose.y - self._last_pose.y])
         self._last_pose = pose
@@ -610,7 +618,10 @@ class WallFollowAction(Action):
             method = self.spec.vertex_detection
             use_laser = method is VertexDetection.LASER or (
                 method is VertexDetection.AUTO and obs.laser is not None)
-            if use_laser:
+            if method is VertexDetection.SERVOED:
+                candidate = self._servoed_cycle(obs, line, pose)
+                source = "servoed"
+            elif use_laser:
                 candidate = laser_convex_vertex(view, vp)
                 source = "laser"
             elif obs.sonar is not None:
@@ -644,6 +655,18 @@ class WallFollowAction(Action):
         if self._vertex_odom is None:
             return None
         return pose.inverse_transform_points(self._vertex_odom)
+
+    def _servoed_cycle(self, obs: Observation, line: Line, pose: Pose2D
+                       ) -> Optional[FloatArray]:
+        """One cycle of the servoed search on the current wall; asks the next azimuth."""
+        if self._servoed_wall != self._index:  # a new wall: a new search
+            self._servoed.reset()
+            self._servoed_wall = self._index
+        candidate = self._servoed.update(obs.shot, line, pose)
+        if candidate is None:
+            self.laser_azimuth = self._servoed.aim(line, pose)
+        self.info["servoed_shots"] = self._servoed.shots
+        return candidate
 
     def _set_event_info(self) -> None:
         event = self.events[-1]
