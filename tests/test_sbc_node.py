@@ -211,6 +211,14 @@ def test_contact_parallelize_and_wall_chain_plan() -> None:
                                    ("SBC_WALL_FOLLOW", "OK")]
 
 
+@pytest.mark.timeout(300)
+def test_the_wall_chain_plan_with_the_rectangular_hilare2() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "sbc_contact_wall_chain_hilare2.yaml"))
+    assert result.passed, result.report()
+    assert _replies(result, 0) == [("SBC_MOVE_TO_CONTACT", "OK"), ("SBC_PARALLELIZE", "OK"),
+                                   ("SBC_WALL_FOLLOW", "OK")]
+
+
 @pytest.mark.scenario  # about 80 s of wall time: `make scenarios`
 @pytest.mark.timeout(300)
 def test_lms_mission_with_a_concatenated_plan() -> None:
