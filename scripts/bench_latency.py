@@ -108,6 +108,9 @@ STAMP_TOL_NS = 10_000          # Laser keeps the scan stamp as float seconds (~0
 SAME_CYCLE_S = 0.005           # /avoid/segments and /avoid/ref this close: one Avoid cycle
 
 RAW_TOPICS = ("/bench_raw/scan", "/bench_raw/segments", "/bench_raw/ref", "/bench_raw/cmd_vel")
+PERIOD_WAITING = frozenset({"avoid"})
+"""Modules whose output waits for their period: Laser writes on a scan's arrival and Loco
+commands on a reference's arrival."""
 MODULES = {"laser": ("hilare", "laser"), "avoid": ("hilare_avoid", "avoid"),
            "loco": ("hilare", "loco")}
 MODULE_OVERRIDES: dict[str, dict[str, str]] = {"avoid": {"use_us": "false"}}
@@ -506,7 +509,10 @@ class Driver:
             now = time.monotonic()
             ev = self.event
             if ev is not None:
-                if "cmd" in ev or now - ev["t0_mono"] > EVENT_TIMEOUT_S:
+                # /cmd_vel can arrive here before /avoid/ref: Loco commands a reference as
+                # soon as it has it, and the two come through different processes
+                complete = all(k in ev for k in ("segments", "ref", "cmd"))
+                if complete or now - ev["t0_mono"] > EVENT_TIMEOUT_S:
                     self.finish_event(ev)
                     self.event = None
                     self.settle_from = self.wall_until + MIN_GAP_S
@@ -623,7 +629,8 @@ def analyse(results: list[dict[str, Any]], raw: list[dict[str, int]], periods: d
     waits = {}
     for key, _, name in HOPS:
         period = periods[name]
-        waits[key] = rng.uniform(0.0, period, MODEL_SAMPLES)
+        waits[key] = (rng.uniform(0.0, period, MODEL_SAMPLES) if name in PERIOD_WAITING
+                      else np.zeros(MODEL_SAMPLES))
         base = np.asarray(raw_hops[key], dtype=float) / 1e9
         draw = rng.choice(base, MODEL_SAMPLES) if base.size else np.zeros(MODEL_SAMPLES)
         model[key] = summarize((draw + waits[key]).tolist())
@@ -635,8 +642,8 @@ def analyse(results: list[dict[str, Any]], raw: list[dict[str, int]], periods: d
     model["waits_only_total"] = summarize(waits_total.tolist())
     excess_p50_ms = {key: (_ms(module[key])["p50_ms"] or 0.0) - (model[key]["p50_ms"] or 0.0)
                      for key in (*(h[0] for h in HOPS), "total")}
-    # the fix: Laser writes on scan arrival and Loco commands on /avoid/ref arrival, so only
-    # Avoid's period is waited for; each codel's mean duration (control posters) is added
+    # Laser writes on scan arrival and Loco commands on /avoid/ref arrival: only Avoid's
+    # period is waited for; each codel's mean duration (control posters) is added
     codel_s = {name: float(np.mean([t[name]["mean_duration_ms"] for t in tasks if name in t]))
                / MS_PER_S for name in MODULES}
     model["only_avoid_waits_total"] = summarize((raw_draw + waits["segments_to_ref"]
@@ -736,8 +743,8 @@ def render_markdown(data: dict) -> str:
          "raw rclpy p50 ms", "raw p99 ms", "model p50 ms", "model p99 ms"], rows))
     lines += [
         "",
-        "Model: the raw hop (resampled from the raw pings) plus a wait uniform in [0, period] "
-        "for each periodic module, independent from one process start to the next.",
+        "Model: the raw hop (resampled from the raw pings) plus, for Avoid, the only module "
+        "that waits for its period, a wait uniform in [0, period].",
         "",
     ]
     per = data.get("per_start", [])
@@ -763,37 +770,30 @@ def render_markdown(data: dict) -> str:
     codel = stats["model"].get("codel_mean_ms", {})
     verdict = "PASS" if (total.get("p99_ms") or math.inf) <= target else "MISS"
     lines += [
-        "**Structure.** Each of the three modules reads its input from a cache when its own "
-        f"timer fires: Laser segments the last scan at its {t_l:.0f} ms period, Avoid reads "
-        f"`/laser/segments` at its {t_a:.0f} ms period, Loco reads `/avoid/ref` at its "
-        f"{t_lo:.0f} ms period; nothing is triggered by the arrival of data. A scan therefore "
-        f"waits up to {t_l + t_a + t_lo:.0f} ms (the sum of the periods) before any transport "
-        "or computation counts. Within one start only Laser's wait varies from event to event "
-        "(the scan comes at a random time); the three timers run free in three processes with "
-        f"periods of {t_l:.0f}, {t_a:.0f} and {t_lo:.0f} ms, so Avoid wakes at a fixed offset "
-        "after Laser's writes and Loco at a fixed offset after Avoid's: those offsets (the "
-        "nearly constant Avoid and Loco hops of each start in the table above) are drawn once, "
-        "when the processes start, anywhere in [0, 50) and [0, 25) ms. Over starts, the waits "
-        f"alone give p50 {fmt(waits['p50_ms'], '.1f')} ms and p99 "
-        f"{fmt(waits['p99_ms'], '.1f')} ms; the raw rclpy chain of the same three hops takes "
-        f"p50 {fmt(raw_total['p50_ms'], '.2f')} ms, p99 {fmt(raw_total['p99_ms'], '.2f')} ms. "
-        f"The target (p99 ≤ one Avoid period + {TARGET_EXTRA_MS:g} ms = {target:.0f} ms) "
-        "leaves room for one period of waiting, Avoid's; this design waits in three modules, "
-        f"so the target **cannot be met by design**: even a start with both offsets near zero "
-        f"has a p99 of at least Laser's period ({t_l:.0f} ms) plus the three hops and codels, "
-        "and an unlucky start adds up to "
-        f"{t_a + t_lo:.0f} ms to every event.",
+        "**Structure.** Laser segments each scan and writes `/laser/segments` in the scan's "
+        "callback, and Loco commands each new `/avoid/ref` when it arrives (their periods "
+        f"of {t_l:.0f} and {t_lo:.0f} ms only re-express the segments and watch for "
+        "staleness); Avoid alone computes on its own timer, every "
+        f"{t_a:.0f} ms, from the segments it holds. An obstacle therefore waits once, for "
+        f"Avoid's next cycle: up to {t_a:.0f} ms, plus three hops and three codels. Avoid's "
+        "timer runs free against the scans, so that wait is uniform over its period from one "
+        "event to the next. Before this design every module read its input at its own "
+        f"period and a scan waited up to {t_l + t_a + t_lo:.0f} ms in all (this benchmark "
+        "measured p50 70.9 ms, p99 156 ms on commit 8690407). The waits alone now give p50 "
+        f"{fmt(waits['p50_ms'], '.1f')} ms and p99 {fmt(waits['p99_ms'], '.1f')} ms; the raw "
+        f"rclpy chain of the same three hops takes p50 {fmt(raw_total['p50_ms'], '.2f')} ms, "
+        f"p99 {fmt(raw_total['p99_ms'], '.2f')} ms, so that the target (p99 ≤ one Avoid "
+        f"period + {TARGET_EXTRA_MS:g} ms = {target:.0f} ms) needs the three hops and codels "
+        f"within {TARGET_EXTRA_MS:g} ms at the 99th percentile: Avoid's codel alone averages "
+        f"{codel.get('avoid', math.nan):.2f} ms here.",
         "",
-        "**What would fix it.** Laser writing `/laser/segments` when a scan arrives (segment in "
-        "the scan callback or trigger the task from it; keep the periodic re-expression for "
-        "the other readers) and Loco computing and sending its command when `/avoid/ref` "
-        "arrives (run the track codel from the poster's update, the period kept as the "
-        "odometry/staleness watchdog), so that only Avoid's period is waited for. Model of "
-        f"that design from this run (a uniform wait in [0, {t_a:.0f}] ms + the raw hops + the "
-        "codels' mean durations "
+        f"Model of this design from this run (a uniform wait in [0, {t_a:.0f}] ms + the raw "
+        "hops + the codels' mean durations "
         + ", ".join(f"{k} {v:.2f} ms" for k, v in codel.items())
         + f"): p50 {fmt(fixed['p50_ms'], '.1f')} ms, p99 {fmt(fixed['p99_ms'], '.1f')} ms "
-        f"against the {target:.0f} ms target.",
+        f"against the {target:.0f} ms target. What would go further: Avoid computing on the "
+        "arrival of `/laser/segments` too (its period kept for the sonar and the attraction), "
+        "which removes the last wait.",
         "",
         f"Checks: in {stats['avoid_same_cycle']} of {total.get('n')} events `/avoid/ref` "
         "changed in the Avoid cycle that first published the wall in `/avoid/segments`; "
