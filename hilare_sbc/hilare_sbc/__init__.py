@@ -13,6 +13,7 @@ Modules:
     :mod:`~hilare_sbc.perception`: one step's obstacles, repulsion of the non-task objects,
         wall tracking with collinear merging across openings.
     :mod:`~hilare_sbc.vertex`: vertex detection from laser segments and sonar monitoring.
+    :mod:`~hilare_sbc.servoed`: convex vertex search with servoed laser shots (annex B.3).
     Actions (each a frozen request dataclass + an executor with ``start``/``step``):
         :mod:`~hilare_sbc.free_space` (SBC_TURN, SBC_MOVE, SBC_ARC),
         :mod:`~hilare_sbc.contact` (SBC_MOVE_TO_CONTACT),
