@@ -19,17 +19,14 @@ from rclpy.parameter import Parameter
 from hilare.genom.client import ModuleClient
 from hilare.genom.module import ConfigError
 from hilare.genom.poster import STREAM_QOS, PosterReader
-from hilare.models.geometry import Pose2D
 from hilare.testing import RosHarness
 from hilare.viz.conversions import band_bubbles
 from hilare_band.node import (
     BandModule,
     BandReports,
-    parse_gains,
     path_from_msg,
     path_to_msg,
     segments_to_odom,
-    tracking_command,
 )
 from hilare_msgs.action import BandBuild, BandRun, Stop
 from hilare_msgs.msg import BandState, RobotPosition, Segment2D, Segments, SimTruth
@@ -71,24 +68,6 @@ def test_sensor_segments_go_to_odom_and_bad_rows_are_dropped() -> None:
     assert np.allclose(obstacles.starts[0], [1.0, 3.0])
     assert np.allclose(obstacles.ends[0], [0.0, 3.0])
     assert np.allclose(obstacles.starts[1], [1.0, 4.0])
-
-
-def test_tracking_passes_the_reference_speeds_on_zero_error_and_corrects_a_lag() -> None:
-    gains = (2.0, 8.0, 3.0)
-    v, w = tracking_command(np.array([1.0, 0.0, 0.0]), 0.3, 0.1, Pose2D(1.0, 0.0, 0.0), gains)
-    assert (v, w) == pytest.approx((0.3, 0.1))
-    v_lag, _ = tracking_command(np.array([1.1, 0.0, 0.0]), 0.3, 0.0, Pose2D(1.0, 0.0, 0.0),
-                                gains)
-    assert v_lag == pytest.approx(0.3 + 2.0 * 0.1)
-    _, w_left = tracking_command(np.array([1.0, 0.1, 0.0]), 0.3, 0.0, Pose2D(1.0, 0.0, 0.0),
-                                 gains)
-    assert w_left > 0.0  # the reference is to the left: turn left
-
-
-@pytest.mark.parametrize("text", ["1,2", "1,2,x", "1,2,-3", "1,2,nan"])
-def test_bad_tracking_gains_are_refused_with_a_message(text: str) -> None:
-    with pytest.raises(ValueError, match="tracking_gains"):
-        parse_gains(text)
 
 
 def test_band_reports_are_numbered_in_module_9() -> None:

@@ -33,7 +33,7 @@ from hilare.genom.reports import Report, ReportCatalog, numbered
 from hilare.genom.runtime import run_node
 from hilare.genom.states import ActivityState
 from hilare.loco.driver import LocoDriver
-from hilare.models.geometry import Pose2D, wrap_angle
+from hilare.models.geometry import Pose2D
 from hilare.models.kinematics import KinematicLimits
 from hilare.models.robot import RobotProfile, load_profile
 from hilare_band.bubble_band import BubbleBand, BubbleBandParams, BubbleBandStatus
@@ -50,6 +50,7 @@ from hilare_band.metrics import BubbleMetric, metric_for_profile
 from hilare_band.obstacles import ObstacleSet
 from hilare_band.pieces import sample_path
 from hilare_band.timing import TimingLaw, TimingOptions
+from hilare_band.tracking import parse_gains, tracking_command
 from hilare_msgs.action import BandBuild, BandRun, Stop
 from hilare_msgs.msg import BandBubble, BandState, RobotPosition, Segments
 from hilare_msgs.srv import BandSetParameters
@@ -176,35 +177,6 @@ def segments_to_odom(msg: Segments, labels: Optional[set[str]] = None) -> Obstac
     starts = np.concatenate([seg[:, :2], pts])
     ends = np.concatenate([seg[:, 2:], pts])
     return ObstacleSet.from_segments(starts, ends)
-
-
-def tracking_command(ref: np.ndarray, v_ref: float, w_ref: float, pose: Pose2D,
-                     gains: tuple[float, float, float]) -> tuple[float, float]:
-    """Kanayama's tracking law (Kanayama et al. 1990; the harness of this package): feedback on
-    the reference error expressed in the robot frame, added to the reference speeds."""
-    kx, ky, kth = gains
-    dx, dy = float(ref[0]) - pose.x, float(ref[1]) - pose.y
-    c, s = math.cos(pose.theta), math.sin(pose.theta)
-    ex, ey = c * dx + s * dy, -s * dx + c * dy
-    eth = wrap_angle(float(ref[2]) - pose.theta)
-    v = v_ref * math.cos(eth) + kx * ex
-    w = w_ref + v_ref * (ky * ey + kth * math.sin(eth))
-    return v, w
-
-
-def parse_gains(text: str) -> tuple[float, float, float]:
-    """``"k_x,k_y,k_theta"`` as three finite non-negative floats.
-
-    Raises:
-        ValueError: not three finite values >= 0.
-    """
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError as exc:
-        raise ValueError(f"tracking_gains must be three numbers, got {text!r}") from exc
-    if len(values) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in values):
-        raise ValueError(f"tracking_gains must be three finite values >= 0, got {text!r}")
-    return values[0], values[1], values[2]
 
 
 # ----------------------------------------------------------------- the module
