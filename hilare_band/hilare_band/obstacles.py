@@ -282,6 +282,31 @@ class RobotShape(Protocol):
     def enclosing_radius(self) -> float:
         """Radius of the smallest circle about the reference point containing the body [m]."""
 
+    def _candidate_segments(self, cfg: FloatArray, obstacles: ObstacleSet
+                            ) -> tuple[FloatArray, FloatArray]:
+        """The segments that can hold each configuration's nearest obstacle: (1, M, 2) starts
+        and ends for all of them, or (N, K, 2) per configuration when that prunes.
+
+        The body lies within ``r`` (its enclosing radius) of the reference point c, so for a
+        segment at distance d_c from c the body's distance is within [d_c − r, d_c + r]: a
+        segment whose d_c − r exceeds the smallest d_c + r cannot be the nearest, nor touch
+        the body. The K kept per configuration are its K nearest by d_c, K the largest count.
+        """
+        s, e = obstacles.starts, obstacles.ends
+        m = s.shape[0]
+        if m <= PRUNE_MIN_SEGMENTS:
+            return s[None], e[None]
+        r = self.enclosing_radius
+        dc, _ = point_segment_distances(cfg[:, :2], s, e)  # (N, M)
+        bound = dc.min(axis=1, keepdims=True) + 2.0 * r
+        k = int(np.max(np.sum(dc <= bound, axis=1)))
+        if k >= m:
+            return s[None], e[None]
+        # in their original order, so that a tie between two nearest segments (a robot
+        # midway between walls) goes to the same one as without pruning
+        nearest = np.sort(np.argpartition(dc, k - 1, axis=1)[:, :k], axis=1)  # (N, K)
+        return s[nearest], e[nearest]
+
     def clearance(self, configs: ArrayLike, obstacles: ObstacleSet) -> Clearance:
         """Clearance of the body at each configuration (N, 3)."""
 
@@ -335,6 +360,31 @@ class DiscShape:
         """The disc's radius [m]."""
         return self.radius
 
+    def _candidate_segments(self, cfg: FloatArray, obstacles: ObstacleSet
+                            ) -> tuple[FloatArray, FloatArray]:
+        """The segments that can hold each configuration's nearest obstacle: (1, M, 2) starts
+        and ends for all of them, or (N, K, 2) per configuration when that prunes.
+
+        The body lies within ``r`` (its enclosing radius) of the reference point c, so for a
+        segment at distance d_c from c the body's distance is within [d_c − r, d_c + r]: a
+        segment whose d_c − r exceeds the smallest d_c + r cannot be the nearest, nor touch
+        the body. The K kept per configuration are its K nearest by d_c, K the largest count.
+        """
+        s, e = obstacles.starts, obstacles.ends
+        m = s.shape[0]
+        if m <= PRUNE_MIN_SEGMENTS:
+            return s[None], e[None]
+        r = self.enclosing_radius
+        dc, _ = point_segment_distances(cfg[:, :2], s, e)  # (N, M)
+        bound = dc.min(axis=1, keepdims=True) + 2.0 * r
+        k = int(np.max(np.sum(dc <= bound, axis=1)))
+        if k >= m:
+            return s[None], e[None]
+        # in their original order, so that a tie between two nearest segments (a robot
+        # midway between walls) goes to the same one as without pruning
+        nearest = np.sort(np.argpartition(dc, k - 1, axis=1)[:, :k], axis=1)  # (N, K)
+        return s[nearest], e[nearest]
+
     def clearance(self, configs: ArrayLike, obstacles: ObstacleSet) -> Clearance:
         """Distance from the disc to the obstacles: centre distance minus the radius."""
         cfg = np.asarray(configs, dtype=np.float64)
@@ -343,6 +393,10 @@ class DiscShape:
         d = base.distance - self.radius
         colliding = base.colliding | (d <= 0.0)
         return Clearance(np.where(colliding, 0.0, d), base.gradient, colliding, base.witness)
+
+
+PRUNE_MIN_SEGMENTS = 8
+"""Below this many obstacle segments :meth:`PolygonShape.clearance` does not prune."""
 
 
 @dataclass(frozen=True)
@@ -386,6 +440,31 @@ class PolygonShape:
         x_at = v0[:, 0] + (py - v0[:, 1]) * (v1[:, 0] - v0[:, 0]) / np.where(dy != 0, dy, 1.0)
         return np.asarray(np.sum(crosses & (px < x_at), axis=-1) % 2 == 1, dtype=bool)
 
+    def _candidate_segments(self, cfg: FloatArray, obstacles: ObstacleSet
+                            ) -> tuple[FloatArray, FloatArray]:
+        """The segments that can hold each configuration's nearest obstacle: (1, M, 2) starts
+        and ends for all of them, or (N, K, 2) per configuration when that prunes.
+
+        The body lies within ``r`` (its enclosing radius) of the reference point c, so for a
+        segment at distance d_c from c the body's distance is within [d_c − r, d_c + r]: a
+        segment whose d_c − r exceeds the smallest d_c + r cannot be the nearest, nor touch
+        the body. The K kept per configuration are its K nearest by d_c, K the largest count.
+        """
+        s, e = obstacles.starts, obstacles.ends
+        m = s.shape[0]
+        if m <= PRUNE_MIN_SEGMENTS:
+            return s[None], e[None]
+        r = self.enclosing_radius
+        dc, _ = point_segment_distances(cfg[:, :2], s, e)  # (N, M)
+        bound = dc.min(axis=1, keepdims=True) + 2.0 * r
+        k = int(np.max(np.sum(dc <= bound, axis=1)))
+        if k >= m:
+            return s[None], e[None]
+        # in their original order, so that a tie between two nearest segments (a robot
+        # midway between walls) goes to the same one as without pruning
+        nearest = np.sort(np.argpartition(dc, k - 1, axis=1)[:, :k], axis=1)  # (N, K)
+        return s[nearest], e[nearest]
+
     def clearance(self, configs: ArrayLike, obstacles: ObstacleSet) -> Clearance:
         """Distance footprint–segments for N configurations, vectorised over all pairs.
 
@@ -400,26 +479,26 @@ class PolygonShape:
             return _no_obstacle(n)
         body = self.world_vertices(cfg)  # (N, F, 2)
         f = body.shape[1]
-        s, e = obstacles.starts, obstacles.ends
+        s, e = self._candidate_segments(cfg, obstacles)  # (1 or N, M, 2) each
         # body vertices to obstacle segments
-        d1, c1 = point_segment_distances(body, s, e)  # (N, F, M), (N, F, M, 2)
+        d1, c1 = point_segment_distances(body, s[:, None], e[:, None])  # (N, F, M), (..., 2)
         # obstacle end points to body edges
-        ends = np.concatenate([s, e])  # (2M, 2)
+        ends = np.concatenate([s, e], axis=1)  # (1 or N, 2M, 2)
         edge_a = body
         edge_b = np.roll(body, -1, axis=1)
         ev = edge_b - edge_a  # (N, F, 2)
-        rel = ends[None, :, None, :] - edge_a[:, None, :, :]  # (N, 2M, F, 2)
+        rel = ends[:, :, None, :] - edge_a[:, None, :, :]  # (N, 2M, F, 2)
         ee = np.sum(ev * ev, axis=-1)[:, None, :]
         lam = np.clip(np.sum(rel * ev[:, None], axis=-1) / np.where(ee > 0, ee, 1.0), 0.0, 1.0)
         foot = edge_a[:, None] + lam[..., None] * ev[:, None]  # (N, 2M, F, 2)
-        d2 = np.sqrt(np.sum((ends[None, :, None, :] - foot) ** 2, axis=-1))  # (N, 2M, F)
+        d2 = np.sqrt(np.sum((ends[:, :, None, :] - foot) ** 2, axis=-1))  # (N, 2M, F)
         # collisions: crossing edges, obstacle points inside the body, body inside a solid
         crossing = segments_intersect(
-            edge_a[:, :, None, :], edge_b[:, :, None, :], s[None, None], e[None, None]
+            edge_a[:, :, None, :], edge_b[:, :, None, :], s[:, None], e[:, None]
         ).any(axis=(1, 2))
         cos_t, sin_t = np.cos(cfg[:, 2]), np.sin(cfg[:, 2])
-        dx = ends[None, :, 0] - cfg[:, 0:1]
-        dy = ends[None, :, 1] - cfg[:, 1:2]
+        dx = ends[:, :, 0] - cfg[:, 0:1]
+        dy = ends[:, :, 1] - cfg[:, 1:2]
         local = np.stack(
             [cos_t[:, None] * dx + sin_t[:, None] * dy, -sin_t[:, None] * dx + cos_t[:, None] * dy],
             axis=-1,
@@ -436,13 +515,13 @@ class PolygonShape:
         best1 = flat1[rows, i1]
         best2 = flat2[rows, i2]
         use1 = best1 <= best2
-        m = s.shape[0]
+        m = s.shape[1]
         v_idx, s_idx = np.unravel_index(i1, (f, m))
         body_w1 = body[rows, v_idx]
         obst_w1 = c1[rows, v_idx, s_idx]
         p_idx, e_idx = np.unravel_index(i2, (2 * m, f))
         body_w2 = foot[rows, p_idx, e_idx]
-        obst_w2 = ends[p_idx]
+        obst_w2 = np.broadcast_to(ends, (n, *ends.shape[1:]))[rows, p_idx]
         body_w = np.where(use1[:, None], body_w1, body_w2)
         obst_w = np.where(use1[:, None], obst_w1, obst_w2)
         dist = np.where(use1, best1, best2)

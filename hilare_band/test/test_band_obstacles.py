@@ -91,3 +91,27 @@ def test_no_obstacle_gives_infinite_clearance() -> None:
         np.zeros((2, 3)), ObstacleSet.empty()
     )
     assert np.all(np.isinf(res.distance)) and not res.colliding.any()
+
+
+def test_pruning_far_segments_changes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Per-configuration pruning of the segments (enclosing-radius bound) gives the dense
+    computation's distances, gradients, collisions and witnesses exactly, ties included."""
+    import hilare_band.obstacles as obstacles_module
+
+    rng = np.random.default_rng(7)
+    crates = [box(x, y, x + 0.3, y + 0.3) for x, y in rng.uniform(0.0, 20.0, (25, 2))]
+    world = ObstacleSet.from_segments([[0.0, 0.0], [0.0, 3.0]], [[20.0, 0.0], [20.0, 3.0]])
+    obstacles = world.merged(ObstacleSet.from_polygons(crates))
+    assert len(obstacles) > 8 * obstacles_module.PRUNE_MIN_SEGMENTS
+    shape = PolygonShape.from_profile(load_profile("hilare2"))
+    configs = np.column_stack([rng.uniform(0.0, 20.0, 1500), rng.uniform(-0.5, 20.5, 1500),
+                               rng.uniform(-math.pi, math.pi, 1500)])
+    configs[:50, 1] = 1.5  # midway between the two long walls: ties between them
+    configs[:50, 2] = 0.0
+    pruned = shape.clearance(configs, obstacles)
+    monkeypatch.setattr(obstacles_module, "PRUNE_MIN_SEGMENTS", 10**9)
+    dense = shape.clearance(configs, obstacles)
+    assert np.array_equal(pruned.colliding, dense.colliding)
+    assert 0 < int(dense.colliding.sum()) < len(configs)
+    for name in ("distance", "gradient", "witness"):
+        assert np.array_equal(getattr(pruned, name), getattr(dense, name)), name
