@@ -49,6 +49,15 @@ def test_pilo_with_avoidance_past_a_wall_inside_the_clearing_distance() -> None:
 
 
 @pytest.mark.timeout(300)
+def test_pilo_polyline_with_avoidance_past_two_unknown_boxes() -> None:
+    # P1/P2 (digest §5): OK at the end of the polyline, no collision, clearance >= d_nc, axle
+    # within 0.15 m of (13, 3); the robot gets there ~25 s after the last set-point (l_m
+    # buffering plus two detours), which Pilo waits for while the robot moves
+    result = run_scenario(load_scenario(AVOID_SCENARIOS / "pilo_p1_path_avoidance.yaml"))
+    assert result.passed, result.report()
+
+
+@pytest.mark.timeout(300)
 def test_pilo_without_avoidance_and_bad_trajectories() -> None:
     result = run_scenario(load_scenario(BASE_SCENARIOS / "pilo_trajectory.yaml"))
     assert result.passed, result.report()

@@ -64,8 +64,12 @@ class PiloConfig(ModuleConfig):
                                  max=10.0)
     reference_max_age: float = param(0.3, "the tracker stops when /pilo/ref is older [s]",
                                      min=0.05, max=5.0)
-    end_timeout: float = param(20.0, "after the last set-point, wait this long for the "
-                               "tracker's final reply [s]", min=0.5, max=600.0)
+    end_timeout: float = param(20.0, "after the last set-point, give up on the tracker's "
+                               "final reply when the robot has not moved end_progress in this "
+                               "long [s] (RtPtCam runs behind the stream: l_m, detours)",
+                               min=0.5, max=600.0)
+    end_progress: float = param(0.2, "the robot moving this far restarts end_timeout [m]",
+                                min=0.01, max=10.0)
 
 
 def pieces_from_msgs(pieces: Any) -> list[Any]:
@@ -214,12 +218,29 @@ class PiloModule(GenomModule[PiloConfig]):
         tracker: ExecHandle = act.data.tracker
         if tracker.final.done():
             return self._tracker_finished(act, tracker.final.result())
-        if t > timed.duration + self.config.end_timeout:
+        if t >= timed.duration and self._end_wait_over(act):
             (self.avoid if act.goal.avoidance else self.loco).send("stop", Stop)
             return act.finish(ReportCatalog.TIMEOUT.with_message(
-                f"no final reply from the tracker {self.config.end_timeout} s after the last "
-                "set-point"))
+                f"no final reply from the tracker, and the robot moved less than "
+                f"{self.config.end_progress} m in the {self.config.end_timeout} s after the "
+                "last set-point"))
         return S.EXEC
+
+    def _end_wait_over(self, act: Activity) -> bool:
+        """After the last set-point: True when the robot has not moved ``end_progress`` for
+        ``end_timeout``. A tracker runs behind the stream (Avoid starts once ``l_m`` is
+        memorised and falls further behind on each detour, [K] §2.2.3), so a fixed wait after
+        the stream's end would cut off a tracker still on its way to the end."""
+        if getattr(act.data, "end_clock", None) is None:
+            act.data.end_clock = act.now
+        robot = self._robot_pose()
+        mark = getattr(act.data, "end_mark", None)
+        if robot is not None and (mark is None or math.hypot(
+                robot.x - mark[0], robot.y - mark[1]) >= self.config.end_progress):
+            act.data.end_mark = (robot.x, robot.y)
+            act.data.end_clock = act.now
+            return False
+        return act.now - act.data.end_clock > self.config.end_timeout
 
     def _tracker_finished(self, act: Activity, reply: FinalReply) -> ActivityState:
         module = "avoid" if act.goal.avoidance else "loco"
