@@ -1429,6 +1429,7 @@ def render_recorder(data: JsonDict, meta: JsonDict) -> list[str]:
                          f"for {fmt(soak.get('seconds'), '.0f')} s, not {RECORDER_SOAK_FACTOR:g}× "
                          f"for {RECORDER_SOAK_S:.0f} s)"))
     misses = [f"{label}: {v}" for label, v in verdicts if v != "PASS"]
+    lines += recorder_drop_reading(data)
     flood = [c for c in data.get("e2e", {}).get("cases", []) if c.get("mode") == "flood"]
     e2e_text = ""
     if flood:
@@ -1447,6 +1448,36 @@ def render_recorder(data: JsonDict, meta: JsonDict) -> list[str]:
         + (": " + "; ".join(misses) + "." if misses else ".") + e2e_text,
     ]
     return lines
+
+
+RECORDER_QOS_LABELS = {"poster": "posters (keep-last 1)", "stream": "streams (keep-last 10)",
+                       "depth10": "/clock, /cmd_vel, feedback (keep-last 10)",
+                       "sonar": "/sonar (keep-all)"}
+
+
+def recorder_drop_reading(data: JsonDict) -> list[str]:
+    """Where the soak's drops are, by the publishers' QoS."""
+    soak = data.get("suite_soak", {})
+    if not soak.get("dropped_total"):
+        return []
+    kind = {t["topic"]: t["qos"] for t in data.get("suite_mix", [])}
+    dropped: dict[str, int] = {}
+    for t in soak.get("topics", []):
+        if t.get("dropped"):
+            dropped[kind.get(t["topic"], "?")] = dropped.get(kind.get(t["topic"], "?"), 0) + \
+                t["dropped"]
+    events = soak.get("drop_clusters", [])
+    text = (f"**Where the {fmt(soak.get('factor'), 'g')}× drops are.** By the publishers' QoS: "
+            + ", ".join(f"{RECORDER_QOS_LABELS.get(k, k)} {dropped.get(k, 0)}"
+                        for k in RECORDER_QOS_LABELS)
+            + f"; in {len(events)} events, each on many topics at once (the line above), "
+            "posters at 100 Hz included, whose 1000-deep recorder queues hold 10 s of them: "
+            "those samples never reached the recorder's reader, they were lost in the DDS "
+            "transport between the two processes (the stalls near each event are in the line "
+            "above), and a keep-last writer cannot resend what its history no longer holds")
+    text += (", while keep-all /sonar is resent." if not dropped.get("sonar") else
+             "; /sonar (keep-all) lost some too: its reader queue overflowed during a stall.")
+    return [text, ""]
 
 
 def render(json_dir: Path, meta: JsonDict) -> str:
