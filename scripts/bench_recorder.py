@@ -680,7 +680,7 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
-    child = json.loads(out_path.read_text()) if out_path.is_file() else {
+    child: dict[str, Any] = json.loads(out_path.read_text()) if out_path.is_file() else {
         "error": f"publisher rc {proc.returncode}: {tail(stderr)}"}
     recorded = {t: r.count for t, r in recorder.topics.items()}
     result: dict[str, Any] = {
