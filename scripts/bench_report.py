@@ -21,12 +21,13 @@ Steps (one after the other, so that they do not load the machine for each other)
    does not exist). Scripts without a ``--json`` option have their stdout kept instead;
 6. ``bench_recorder.py`` (``recorder.json``): the recorder's throughput against the raw
    ``mcap`` writer (in isolation and end to end over DDS), and drops at 1× and 5× the full
-   suite's traffic, the 5× run lasting 10 minutes.
+   suite's traffic, the 5× run lasting 10 minutes;
+7. ``bench_latency.py`` (``latency.json``): /scan to cmd_vel through Laser, Avoid and Loco
+   in separate processes, with the raw rclpy relay floor in the same run.
 
 ``--only avoid,pilo,sbc,replay,band`` (``make bench-modules``) runs only the steps named (any
-of executors, framework, models, jitter, avoid, pilo, sbc, replay, band, recorder) and keeps
-the other
-JSON and the header of the last full run; the refresh is recorded in ``report_meta.json``.
+of executors, framework, models, jitter, avoid, pilo, sbc, replay, band, recorder, latency)
+and keeps the other JSON and the header of the last full run; the refresh is recorded in ``report_meta.json``.
 
 The JSON files go to ``--json-dir`` (``benchmarks/`` by default) with ``report_meta.json``
 (machine, commit, load average, runtimes), so that ``--render-only`` re-derives the report
@@ -75,6 +76,7 @@ BENCH_SBC = SCRIPTS / "bench_sbc.py"
 BENCH_REPLAY = SCRIPTS / "bench_replay.py"
 BENCH_BAND = SCRIPTS / "bench_band.py"
 BENCH_RECORDER = SCRIPTS / "bench_recorder.py"
+BENCH_LATENCY = SCRIPTS / "bench_latency.py"
 MODELS_JSON = "models.json"
 MODELS_MD = "models.md"
 DEFAULT_OUTPUT = REPO / "BENCHMARKS.md"
@@ -92,9 +94,10 @@ SBC_JSON = "sbc.json"
 REPLAY_JSON = "replay.json"
 BAND_JSON = "band.json"
 RECORDER_JSON = "recorder.json"
+LATENCY_JSON = "latency.json"
 
 GROUPS = ("executors", "framework", "models", "jitter", "avoid", "pilo", "sbc", "replay",
-          "band", "recorder")
+          "band", "recorder", "latency")
 """Names ``--only`` accepts; ``jitter`` is the official jitter run and its noise floor, which
 always run together."""
 MODULE_GROUPS = ("avoid", "pilo", "sbc", "replay", "band")
@@ -322,7 +325,7 @@ def plan(args: argparse.Namespace, json_dir: Path) -> list[tuple[str, list[Step]
     # short sizes in quick mode; the scripts' own defaults otherwise
     avoid_size = ["--steps", "300", "--warmup", "30"] if args.quick else []
     pilo_size = ["--repeats", "20"] if args.quick else []
-    sbc_size = ["--runs", "1", "--warmup", "0"] if args.quick else []
+    sbc_size = ["--quick"] if args.quick else []
     replay_size = ["--quick", "--repeats", "1"] if args.quick else []
     groups = [
         ("executors", [Step("executors", [py, str(BENCH_EXECUTORS), *quick, "--json",
@@ -359,6 +362,9 @@ def plan(args: argparse.Namespace, json_dir: Path) -> list[tuple[str, list[Step]
         ("recorder", [Step("recorder", [py, str(BENCH_RECORDER), *quick, "--json",
                                         str(json_dir / RECORDER_JSON)], RECORDER_JSON,
                            timeout)]),
+        # about 6 minutes: 200 events over 5 starts of Laser, Avoid and Loco (--quick: 1)
+        ("latency", [Step("latency", [py, str(BENCH_LATENCY), *quick, "--json",
+                                      str(json_dir / LATENCY_JSON)], LATENCY_JSON, timeout)]),
     ]
     assert tuple(name for name, _ in groups) == GROUPS
     return [(name, steps) for name, steps in groups if name in args.only]
@@ -1137,6 +1143,15 @@ def render_sbc(data: JsonDict, meta: JsonDict) -> list[str]:
         f"{SBC_PERIOD_S * 1000:.0f} ms SBC period (seed-architecture.md, proposal) a step "
         "takes.",
     ]
+    missions = data.get("hvl_mission", {})
+    if missions:
+        rows = [[m.get("what", name), fmt(m.get("sim_time_s"), ".1f"),
+                 fmt(m.get("wall_time_s"), ".1f"), fmt(m.get("realtime_factor"), ".1f"),
+                 "yes" if m.get("all_ok", m.get("passed")) else "**no**"]
+                for name, m in missions.items()]
+        lines += ["", "The HVL mission (out and back) in fast mode, timed on the wall clock:",
+                  "", markdown_table(["run", "simulated s", "wall s", "real-time factor",
+                                      "every reply OK"], rows)]
     return lines
 
 
@@ -1497,7 +1512,17 @@ def render(json_dir: Path, meta: JsonDict) -> str:
     lines += render_replay(read_json(json_dir / REPLAY_JSON), meta)
     lines += render_band(read_json(json_dir / BAND_JSON), meta)
     lines += render_recorder(read_json(json_dir / RECORDER_JSON), meta)
+    lines += render_latency(read_json(json_dir / LATENCY_JSON), meta)
     return "\n".join(lines) + "\n"
+
+
+def render_latency(data: JsonDict, meta: JsonDict) -> list[str]:
+    """Section 12, as ``bench_latency.render_markdown`` writes it."""
+    from bench_latency import SECTION_TITLE, render_markdown
+
+    if not data:
+        return ["", SECTION_TITLE, "", not_measured(LATENCY_JSON, meta)]
+    return ["", render_markdown(data)]
 
 
 def render_models(json_dir: Path) -> list[str]:
