@@ -27,7 +27,8 @@ Steps (one after the other, so that they do not load the machine for each other)
 
 ``--only avoid,pilo,sbc,replay,band`` (``make bench-modules``) runs only the steps named (any
 of executors, framework, models, jitter, avoid, pilo, sbc, replay, band, recorder, latency)
-and keeps the other JSON and the header of the last full run; the refresh is recorded in ``report_meta.json``.
+and keeps the other JSON and the header of the last full run; the refresh is recorded in
+``report_meta.json``.
 
 The JSON files go to ``--json-dir`` (``benchmarks/`` by default) with ``report_meta.json``
 (machine, commit, load average, runtimes), so that ``--render-only`` re-derives the report
