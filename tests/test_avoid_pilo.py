@@ -19,7 +19,7 @@ AVOID_SCENARIOS = ROOT / "hilare_avoid" / "scenarios"
 BASE_SCENARIOS = ROOT / "src" / "hilare" / "scenarios"
 
 
-IN_MAKE_TEST = {"avoid_t1_u_trap", "avoid_t2_thin_wall_rotational"}
+IN_MAKE_TEST = {"avoid_t1_u_trap", "avoid_t2_thin_wall_rotational", "avoid_t4_corridor_rotational"}
 """The others run with ``make scenarios`` (``pytest -m scenario``), to keep ``make test``
 short; each takes 15-40 s of wall time."""
 

@@ -13,6 +13,7 @@
     mode: rotational          # or classical
     enabled: true             # false: pass-through filter
     point_potential: classical_1_8   # leftover points: barrier only ([K] §1.7.4)
+    point_run_gap: 0.15              # [m] a run of leftover points is one obstacle (§1.7.2)
     d0: 0.8                   # [m] clearing distance without matching
     d_p: 0.15                 # [m] planner clearance
     eps_oc_min: 0.05          # [m]

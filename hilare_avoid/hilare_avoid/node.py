@@ -80,6 +80,9 @@ class AvoidConfig(ModuleConfig):
     virtual_matching: bool = param(False, "classify obstacles known/unknown with US_VIR (§2.3)")
     mode: str = param("rotational", "rotational (eq. 1.16) or classical (phi^2 = 1)")
     enabled: bool = param(True, "false: a pass-through filter (avoidOnOff)")
+    point_run_gap: float = param(0.15, "leftover points closer than this in a row are one "
+                                 "obstacle, kept as its nearest point (0: one per measure) [m]",
+                                 min=0.0, max=2.0)
     point_potential: str = param("classical_1_8", "point obstacles: classical_1_8 (barrier "
                                  "only, [K] §1.7.4) or p1_plus_p2 (§1.7.3)")
     d0: float = param(0.8, "clearing distance without matching [m]", min=0.05, max=5.0)
@@ -258,7 +261,8 @@ class AvoidModule(GenomModule[AvoidConfig]):
                 faces = {f.strip() for f in self.config.us_faces.split(",")}
                 msg = _with_labels(msg, faces)
             seg, pts = reexpress(*_segments_array(msg), _pose_of(msg.robot), pose)
-            sets.append(ObstacleSet.from_arrays(seg, pts))
+            sets.append(ObstacleSet.from_arrays(seg, pts).nearest_point_per_run(
+                self.body, self.config.point_run_gap))
         obstacles = ObstacleSet.concatenate(sets) if sets else ObstacleSet.empty()
         self.rejected_measures += obstacles.rejected
         if self.config.virtual_matching:

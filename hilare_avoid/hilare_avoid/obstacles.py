@@ -122,6 +122,31 @@ class ObstacleSet:
             seg, seg_known = seg[~short], seg_known[~short]
         return cls(seg, pts, seg_known, pt_known, rejected)
 
+    def nearest_point_per_run(self, body: BodyBox, gap: float) -> ObstacleSet:
+        """The set with each run of points reduced to its point nearest to the body.
+
+        A run is a sequence of consecutive points (in the sensor's order: the scan's angle,
+        the sonar ring) less than ``gap`` apart: measures of one surface that segmentation
+        left over (too short for a segment, or too noisy), that is one obstacle, whose
+        distance is its shortest one (eqs. 1.5 and 1.8 take ``d`` to the obstacle; §1.7.2
+        groups the measures by continuity before making obstacles of them). Without it a
+        dense laser turns the last centimetres of a wall into tens of point obstacles whose
+        forces add up (eq. 1.9), tens of times the force of the same wall as one segment.
+        ``gap`` <= 0 keeps every point (one term per measure, eq. 1.9 literally).
+        """
+        pts = self.points
+        if gap <= 0.0 or pts.shape[0] < 2:
+            return self
+        step = np.hypot(*np.diff(pts, axis=0).T)
+        starts = np.flatnonzero(np.concatenate(([True], step >= gap)))
+        if starts.size == pts.shape[0]:
+            return self
+        d, _ = point_body_distances(body.front, body.back, body.half_width, pts)
+        ends = np.append(starts[1:], pts.shape[0])
+        chosen = np.array([a + int(np.argmin(d[a:b])) for a, b in zip(starts, ends, strict=True)])
+        return ObstacleSet(self.segments, pts[chosen], self.segment_known,
+                           self.point_known[chosen], self.rejected)
+
     @classmethod
     def empty(cls) -> ObstacleSet:
         """No obstacle."""

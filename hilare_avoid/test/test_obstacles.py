@@ -126,3 +126,20 @@ def test_malformed_arrays_are_refused(segments, points, message: str) -> None:
 def test_flags_of_the_wrong_length_are_refused() -> None:
     with pytest.raises(ValueError, match="segment_known must have shape"):
         ObstacleSet.from_arrays([[1, 0, 1, 1]], None, segment_known=[True, False])
+
+
+def test_a_run_of_leftover_points_is_one_obstacle_at_its_nearest_point() -> None:
+    # the last 10 cm of a wall 0.2 m beside the body, seen by the laser as 21 points, then an
+    # isolated point ahead: two obstacles, each at its shortest distance (eqs. 1.5, 1.8)
+    body = BodyBox(front=0.45, back=0.45, half_width=0.375)
+    wall = np.column_stack([np.linspace(0.40, 0.50, 21), 0.575 + 0.01 * np.sin(np.arange(21))])
+    pole = np.array([[1.5, 0.0]])
+    obstacles = ObstacleSet.from_arrays(points=np.vstack([wall, pole]))
+    reduced = obstacles.nearest_point_per_run(body, gap=0.15)
+    d_all, _ = point_body_distances(body.front, body.back, body.half_width, wall)
+    assert reduced.points.shape == (2, 2)
+    np.testing.assert_array_equal(reduced.points[0], wall[int(np.argmin(d_all))])
+    np.testing.assert_array_equal(reduced.points[1], pole[0])
+    assert reduced.point_known.shape == (2,)
+    # gap 0 keeps one term per measure (eq. 1.9 literally)
+    assert obstacles.nearest_point_per_run(body, gap=0.0) is obstacles
