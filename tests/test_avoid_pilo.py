@@ -21,7 +21,7 @@ BASE_SCENARIOS = ROOT / "src" / "hilare" / "scenarios"
 
 IN_MAKE_TEST = {"avoid_t1_u_trap", "avoid_t2_thin_wall_rotational", "avoid_t4_corridor_rotational"}
 """The others run with ``make scenarios`` (``pytest -m scenario``), to keep ``make test``
-short; each takes 15-40 s of wall time."""
+short; with the stepped simulator each takes 3-7 s of wall time (P1/P2 about 14 s)."""
 
 
 @pytest.mark.timeout(300)
