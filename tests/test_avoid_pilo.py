@@ -39,11 +39,10 @@ def test_pilo_executes_a_trajectory_through_avoid_and_loco() -> None:
     assert result.passed, result.report()
 
 
-@pytest.mark.scenario
 @pytest.mark.timeout(300)
 def test_pilo_with_avoidance_past_a_wall_inside_the_clearing_distance() -> None:
-    # not in `make test`: in about one run in three the rejoin after the wall is not complete
-    # at the end of the line and the run ends with the axle up to 0.27 m off the last pose
+    # flaky (one run in three 0.27 m off) while in-process stepping waited on the wall clock;
+    # stepped deterministically it gives the same run every time
     result = run_scenario(load_scenario(AVOID_SCENARIOS / "pilo_past_thin_wall.yaml"))
     assert result.passed, result.report()
 
