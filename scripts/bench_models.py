@@ -642,7 +642,8 @@ def table_sim(res: JsonDict) -> str:
                      fmt(stock["rtf"], ".1f"), rates(stock), "-",
                      f"shipped best / this: {res['rtf_best'] / stock['rtf']:.1f}x"])
     text = markdown_table(["run", "sim s", "runs", "RTF best", "RTF median",
-                           "/us/echos / /laser/segments Hz (sim; 20 / 20 expected)", "target",
+                           "/us/echos / /laser/segments Hz (sim; 20 / 30 expected: Laser "
+                           "writes each 10 Hz scan and re-expresses at 20 Hz)", "target",
                            "verdict"], rows)
     t = res["timed"]
     tm = t["timers"]
