@@ -100,3 +100,61 @@ def test_avoid_refuses_impossible_requests_with_a_message() -> None:
     assert "x must be finite" in messages[0]
     assert "vortex" in messages[1]
     assert all(messages)
+
+
+@pytest.mark.timeout(120)
+def test_avoid_brakes_on_new_laser_segments_before_its_next_cycle() -> None:
+    """A wall that appears in /laser/segments between two Avoid cycles is braked for at
+    once (the cycle's safety filter run on the new segments), and Loco passes it on at once:
+    /cmd_vel slows down in the same instant, not up to 50 + 25 ms later."""
+    from geometry_msgs.msg import Twist
+    from rclpy.parameter import Parameter
+
+    from hilare.genom.client import ModuleClient
+    from hilare.genom.poster import PosterWriter
+    from hilare.loco.node import LocoModule
+    from hilare_avoid.node import AvoidModule
+    from hilare_msgs.action import AvoidGoto
+    from hilare_msgs.msg import RobotPosition, Segment2D, Segments
+    from hilare_sim.inprocess import InProcessSim, wait_discovery
+
+    run = InProcessSim(world="empty_room", start_x=0.8, start_y=2.5)
+    try:
+        run.add(LocoModule)
+        avoid = run.add(AvoidModule, parameter_overrides=[Parameter("use_us", value=False)])
+        laser = PosterWriter(run.executive, "/laser/segments", Segments)
+        position = ModuleClient(run.executive, "loco").reader("position", RobotPosition)
+        commands: list[float] = []
+        run.executive.create_subscription(Twist, "/cmd_vel",
+                                          lambda m: commands.append(m.linear.x), 10)
+        client = ModuleClient(run.executive, "avoid")
+        client.action_client("goto", AvoidGoto)
+        wait_discovery(run, client.servers_ready, 20.0, "Avoid's goto")
+        run.run_until(lambda: position.value is not None, 2.0, "a /loco/position")
+
+        def scan(wall_x: float) -> None:  # segments in the robot frame, as Laser writes them
+            msg = Segments()
+            msg.header.frame_id = "base_link"
+            msg.robot = position.value
+            if wall_x > 0.0:
+                msg.segments = [Segment2D(x1=wall_x, y1=-1.0, x2=wall_x, y2=1.0,
+                                          distance=wall_x)]
+            laser.write(msg, stamp=run.sim.sim_time())
+
+        scan(0.0)
+        goto = client.send("goto", AvoidGoto, x=5.5, y=2.5, tolerance=0.0, v_max=0.0)
+        for k in range(300):  # 3 s: up to cruise speed, a scan every 100 ms as the laser's
+            if k % 10 == 0:
+                scan(0.0)
+            run.step()
+        assert not goto.final.done() and commands and commands[-1] > 0.25
+        before, v_before = avoid.braked_at_once, commands[-1]
+        # one step after Avoid's last cycle, a wall 0.6 m ahead of the axle appears
+        run.step()
+        scan(0.6)
+        sent = len(commands)
+        run.spin_idle()  # the same instant: no step, no timer due
+        assert avoid.braked_at_once == before + 1
+        assert len(commands) > sent and commands[-1] < v_before
+    finally:
+        run.close()

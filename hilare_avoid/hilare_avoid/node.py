@@ -152,10 +152,13 @@ class AvoidModule(GenomModule[AvoidConfig]):
         self.body = BodyBox.from_profile(self.robot)
         self.params = self._params_from_config()
         self.rejected_measures = 0
+        self.braked_at_once = 0
+        """Commands corrected on new laser segments between cycles (:meth:`_check_at_once`)."""
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
         self.sensors: dict[str, PosterReader[Segments]] = {
-            "laser": self.add_reader("/laser/segments", Segments),
+            "laser": self.add_reader("/laser/segments", Segments,
+                                     on_update=lambda _m: self._check_at_once()),
             "us": self.add_reader("/us/segments", Segments),
         }
         self.vir_echos: PosterReader[UsEchos] = self.add_reader("/us_vir/echos", UsEchos)
@@ -358,6 +361,37 @@ class AvoidModule(GenomModule[AvoidConfig]):
         force.attraction_x = float(out.force[0] - out.repulsion[0])
         force.attraction_y = float(out.force[1] - out.repulsion[1])
         self.force_poster.write(force)
+
+    def _check_at_once(self) -> None:
+        """New laser segments, between two cycles: the speed command sent last is checked
+        against them with the cycle's own safety filter (closing constraints and braking cap,
+        :meth:`ForceField.safety_filter`), from the speeds sent, over the time since. When
+        the robot could no longer stop before what the scan shows, braking starts now rather
+        than at the next cycle; the cycle then goes on as usual. A pose set-point passed
+        through (RtPtCam in NOMINAL) is left to the cycle, which leaves NOMINAL itself."""
+        driver = self.driver
+        if not (self.config.enabled and driver.commanding and driver.sent_at is not None):
+            return
+        act = next((a for a in self.core.task_activities("control")
+                    if a.state is S.EXEC and a.request.name in ("goto", "track")), None)
+        core = None if act is None else getattr(act.data, "rtcam", None) or getattr(
+            act.data, "tracker", None)
+        if act is None or core is None:
+            return
+        now = self.now_seconds()
+        robot = self._robot(now)
+        obstacles = None if robot is None else self._perceive(robot[0], now)[0]
+        if obstacles is None:
+            return  # stale inputs: the cycle ends the activity
+        dt = max(0.0, now - driver.sent_at)
+        if dt <= 0.0:
+            return
+        v, w = driver.v_sent, driver.w_sent
+        rep = core.field.repulsion(obstacles, act.data.travelled)
+        v_safe, w_safe, _ = core.field.safety_filter(v, w, rep, v, w, dt)
+        if abs(v_safe - v) > 1e-9 or abs(w_safe - w) > 1e-9:
+            self.braked_at_once += 1
+            self._send_ref(v_safe, w_safe)
 
     def _send_ref(self, v: float, w: float, last: bool = False,
                   setpoint: Optional[Reference] = None) -> None:

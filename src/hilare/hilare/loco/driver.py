@@ -36,6 +36,10 @@ class LocoDriver:
         self.loco = ModuleClient(module, "loco")
         self.v_sent = 0.0
         self.w_sent = 0.0
+        self.sent_at: Optional[float] = None
+        """Node time [s] of the last write."""
+        self.commanding = False
+        """The last write was a speed command (not a pose set-point)."""
 
     @property
     def topic(self) -> str:
@@ -53,6 +57,8 @@ class LocoDriver:
 
     def _write(self, msg: Reference) -> None:
         self.v_sent, self.w_sent = msg.v, msg.w
+        self.commanding = not msg.pose_valid
+        self.sent_at = self.module.now_seconds()
         msg.header.frame_id = "odom"
         node = self.module
         node_time = Time(nanoseconds=round(node.now_seconds() * 1e9),
