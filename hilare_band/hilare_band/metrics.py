@@ -128,6 +128,39 @@ def _wrap(a: FloatArray) -> FloatArray:
     return np.asarray(np.mod(a + math.pi, 2.0 * math.pi) - math.pi, dtype=np.float64)
 
 
+def rotating_robot_distance(q: ArrayLike, p: ArrayLike, enclosing_radius: float) -> FloatArray:
+    """``d_t + d_r`` of a planar rotating robot (§6.1, Fig. 6.1): translation then rotation.
+
+    ``d_t = |q_xy − p_xy|`` and ``d_r = r|q_θ − p_θ|`` (the angle taken the short way), r the
+    radius of the circle enclosing the body: no body point moves farther than ``d_t + d_r``,
+    so ``B(q, d) = {p : d_t + d_r < d}`` is free when d is the body's clearance at q.
+    :class:`DiffDriveMetric` bounds it from above.
+    """
+    if not (math.isfinite(enclosing_radius) and enclosing_radius >= 0.0):
+        raise ValueError(f"enclosing_radius must be >= 0, got {enclosing_radius!r}")
+    qa, pa = _pairs(q, p)
+    d_t = np.hypot(qa[:, 0] - pa[:, 0], qa[:, 1] - pa[:, 1])
+    return np.asarray(d_t + enclosing_radius * np.abs(_wrap(qa[:, 2] - pa[:, 2])), np.float64)
+
+
+def plotter_arm_distance(q: ArrayLike, p: ArrayLike) -> FloatArray:
+    """``d_r + d_t = ρ_q|θ_q − θ_p| + |ρ_q − ρ_p|`` of the plotter arm (§6.1, Fig. 6.2).
+
+    Configurations are (N, 2) polar coordinates (ρ, θ): arm length and rotation about the
+    origin. The arm rotates first (its tip runs the arc ρ_q|Δθ|, Δθ taken the short way),
+    then translates along itself; the sum is the farthest any point of the arm moves.
+    """
+    qa = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    pa = np.atleast_2d(np.asarray(p, dtype=np.float64))
+    if qa.shape[-1] != 2 or pa.shape[-1] != 2:
+        raise ValueError(f"arm configurations must be (N, 2), got {qa.shape} and {pa.shape}")
+    if np.any(qa[:, 0] < 0.0) or np.any(pa[:, 0] < 0.0):
+        raise ValueError("arm lengths ρ must be >= 0")
+    return np.asarray(
+        qa[:, 0] * np.abs(_wrap(qa[:, 1] - pa[:, 1])) + np.abs(qa[:, 0] - pa[:, 0]), np.float64
+    )
+
+
 @dataclass(frozen=True)
 class DiffDriveMetric:
     """Rotate–translate–rotate distance of a zero-turning-radius robot (§6.1, adapted).
@@ -430,4 +463,12 @@ def metric_for_profile(
     return metric
 
 
-__all__ = ["FD_STEP", "BubbleMetric", "DiffDriveMetric", "ReedsSheppMetric", "metric_for_profile"]
+__all__ = [
+    "FD_STEP",
+    "BubbleMetric",
+    "DiffDriveMetric",
+    "ReedsSheppMetric",
+    "metric_for_profile",
+    "plotter_arm_distance",
+    "rotating_robot_distance",
+]
