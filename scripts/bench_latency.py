@@ -108,9 +108,11 @@ STAMP_TOL_NS = 10_000          # Laser keeps the scan stamp as float seconds (~0
 SAME_CYCLE_S = 0.005           # /avoid/segments and /avoid/ref this close: one Avoid cycle
 
 RAW_TOPICS = ("/bench_raw/scan", "/bench_raw/segments", "/bench_raw/ref", "/bench_raw/cmd_vel")
-PERIOD_WAITING = frozenset({"avoid"})
-"""Modules whose output waits for their period: Laser writes on a scan's arrival and Loco
-commands on a reference's arrival."""
+PERIOD_WAITING: frozenset[str] = frozenset()
+"""Modules whose output waits for their period, for this benchmark's event (a wall inside
+the braking distance): none. Laser writes on a scan's arrival, Avoid runs its safety filter
+on the new segments at once, Loco commands a reference on its arrival. An obstacle that only
+changes the potential field, outside the braking distance, still waits for Avoid's cycle."""
 MODULES = {"laser": ("hilare", "laser"), "avoid": ("hilare_avoid", "avoid"),
            "loco": ("hilare", "loco")}
 MODULE_OVERRIDES: dict[str, dict[str, str]] = {"avoid": {"use_us": "false"}}
@@ -642,11 +644,11 @@ def analyse(results: list[dict[str, Any]], raw: list[dict[str, int]], periods: d
     model["waits_only_total"] = summarize(waits_total.tolist())
     excess_p50_ms = {key: (_ms(module[key])["p50_ms"] or 0.0) - (model[key]["p50_ms"] or 0.0)
                      for key in (*(h[0] for h in HOPS), "total")}
-    # Laser writes on scan arrival and Loco commands on /avoid/ref arrival: only Avoid's
-    # period is waited for; each codel's mean duration (control posters) is added
+    # no period is waited for (PERIOD_WAITING); each codel's mean duration (control
+    # posters) is added to the raw hops
     codel_s = {name: float(np.mean([t[name]["mean_duration_ms"] for t in tasks if name in t]))
                / MS_PER_S for name in MODULES}
-    model["only_avoid_waits_total"] = summarize((raw_draw + waits["segments_to_ref"]
+    model["only_avoid_waits_total"] = summarize((raw_draw + waits_total
                                                  + sum(codel_s.values())).tolist())
     model["codel_mean_ms"] = {k: v * MS_PER_S for k, v in codel_s.items()}
     phases = [r["laser_phase_s"] for r in results if r.get("laser_phase_s") is not None]
@@ -743,8 +745,8 @@ def render_markdown(data: dict) -> str:
          "raw rclpy p50 ms", "raw p99 ms", "model p50 ms", "model p99 ms"], rows))
     lines += [
         "",
-        "Model: the raw hop (resampled from the raw pings) plus, for Avoid, the only module "
-        "that waits for its period, a wait uniform in [0, period].",
+        "Model: the raw hop (resampled from the raw pings), plus a wait uniform in [0, "
+        "period] for a module that waits for its period (none, for this event).",
         "",
     ]
     per = data.get("per_start", [])
@@ -765,35 +767,30 @@ def render_markdown(data: dict) -> str:
                                   "wake-ups", "overruns", "missed periods"], _task_rows(tasks)),
                   "", "(From the modules' control posters at the end of each start: means "
                   "averaged, maxima and counts over the starts.)", ""]
-    waits = stats["model"]["waits_only_total"]
     fixed = stats["model"]["only_avoid_waits_total"]
     codel = stats["model"].get("codel_mean_ms", {})
     verdict = "PASS" if (total.get("p99_ms") or math.inf) <= target else "MISS"
     lines += [
         "**Structure.** Laser segments each scan and writes `/laser/segments` in the scan's "
-        "callback, and Loco commands each new `/avoid/ref` when it arrives (their periods "
-        f"of {t_l:.0f} and {t_lo:.0f} ms only re-express the segments and watch for "
-        "staleness); Avoid alone computes on its own timer, every "
-        f"{t_a:.0f} ms, from the segments it holds. An obstacle therefore waits once, for "
-        f"Avoid's next cycle: up to {t_a:.0f} ms, plus three hops and three codels. Avoid's "
-        "timer runs free against the scans, so that wait is uniform over its period from one "
-        "event to the next. Before this design every module read its input at its own "
-        f"period and a scan waited up to {t_l + t_a + t_lo:.0f} ms in all (this benchmark "
-        "measured p50 70.9 ms, p99 156 ms on commit 8690407). The waits alone now give p50 "
-        f"{fmt(waits['p50_ms'], '.1f')} ms and p99 {fmt(waits['p99_ms'], '.1f')} ms; the raw "
+        "callback; Avoid checks the command it sent against those new segments at once with "
+        "its cycle's safety filter (closing constraints and braking cap) and, when the robot "
+        "could no longer stop before what the scan shows, sends the braking command then; "
+        "Loco commands each new `/avoid/ref` when it arrives. For this event (a wall inside "
+        "the braking distance at cruise speed) no module waits for its period: the chain is "
+        "three hops and three callbacks. Avoid's full cycle (potential field, state machine) "
+        f"still runs every {t_a:.0f} ms, so an obstacle that only bends the path, outside "
+        "the braking distance, waits up to one Avoid period. Before this design every module "
+        f"read its input at its own period and a scan waited up to {t_l + t_a + t_lo:.0f} ms "
+        "in all (p50 70.9 ms, p99 156 ms on commit 8690407; with Laser and Loco acting on "
+        "arrival and Avoid on its period, p50 41.6 ms, p99 106.6 ms on 2a1b740). The raw "
         f"rclpy chain of the same three hops takes p50 {fmt(raw_total['p50_ms'], '.2f')} ms, "
-        f"p99 {fmt(raw_total['p99_ms'], '.2f')} ms, so that the target (p99 ≤ one Avoid "
-        f"period + {TARGET_EXTRA_MS:g} ms = {target:.0f} ms) needs the three hops and codels "
-        f"within {TARGET_EXTRA_MS:g} ms at the 99th percentile: Avoid's codel alone averages "
-        f"{codel.get('avoid', math.nan):.2f} ms here.",
+        f"p99 {fmt(raw_total['p99_ms'], '.2f')} ms in this run.",
         "",
-        f"Model of this design from this run (a uniform wait in [0, {t_a:.0f}] ms + the raw "
-        "hops + the codels' mean durations "
+        "Model (the raw hops resampled + the codels' mean durations "
         + ", ".join(f"{k} {v:.2f} ms" for k, v in codel.items())
         + f"): p50 {fmt(fixed['p50_ms'], '.1f')} ms, p99 {fmt(fixed['p99_ms'], '.1f')} ms "
-        f"against the {target:.0f} ms target. What would go further: Avoid computing on the "
-        "arrival of `/laser/segments` too (its period kept for the sonar and the attraction), "
-        "which removes the last wait.",
+        f"against the {target:.0f} ms target. A p99 above the model's is the machine's "
+        "stalls (the raw floor's own p99 above).",
         "",
         f"Checks: in {stats['avoid_same_cycle']} of {total.get('n')} events `/avoid/ref` "
         "changed in the Avoid cycle that first published the wall in `/avoid/segments`; "
