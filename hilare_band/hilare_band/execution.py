@@ -50,6 +50,7 @@ from hilare_band.pieces import (
     straighten_small_turns,
 )
 from hilare_band.timing import (
+    RATE_TOLERANCE,
     CurveGeometry,
     Geometry,
     InfeasibleTimingError,
@@ -89,6 +90,48 @@ def _reversed(geometry: Geometry) -> Geometry:
     return geometry
 
 
+def _startable(geometry: Geometry, v: float, limits: LimitsLike,
+               options: Optional[TimingOptions]) -> bool:
+    """The geometry can be entered at ``v`` and left at some speed."""
+    if max_end_speed(geometry, v, limits, options) > 0.0:
+        return True
+    try:
+        parameterize(geometry, v, 0.0, limits, options)
+    except InfeasibleTimingError:
+        return False
+    return True
+
+
+def entry_cap(
+    geometry: Geometry, exit_cap: float, limits: LimitsLike,
+    options: Optional[TimingOptions] = None,
+) -> tuple[float, float]:
+    """Largest entry speed from which the geometry can be left at a speed <= ``exit_cap``,
+    and the largest exit speed <= ``exit_cap`` its end admits.
+
+    The backward pass runs the geometry backwards from its exit. The exit cap is a *bound*:
+    when the end of the piece cannot be run at the cap itself (a Bézier arc's end, where the
+    curvature ramps up, bounds the speed through the angular acceleration), the pass starts
+    from the largest speed it admits (bisection; feasibility assumed monotone in the speed)
+    instead of concluding that the piece must be entered at rest. §7.2: "the final speed of
+    a Bézier piece is zero only at a cusp or at the end of the path".
+    """
+    back = _reversed(geometry)
+    top = min(exit_cap, limits.v_max)
+    if top <= 0.0 or geometry.direction == 0:
+        return max_end_speed(back, 0.0, limits, options), 0.0
+    if _startable(back, top, limits, options):
+        return max_end_speed(back, top, limits, options), top
+    lo, hi = 0.0, top
+    while hi - lo > RATE_TOLERANCE * top:
+        mid = 0.5 * (lo + hi)
+        if _startable(back, mid, limits, options):
+            lo = mid
+        else:
+            hi = mid
+    return max_end_speed(back, lo, limits, options), lo
+
+
 def time_sequence(
     geometries: Sequence[Geometry],
     limits: LimitsLike,
@@ -115,11 +158,10 @@ def time_sequence(
         raise ValueError(f"stops must have {n} entries, got {len(stop_after)}")
     # backward: largest entry speed of each geometry that can still meet its exit cap
     exit_cap = [0.0] * n
-    entry_cap = [0.0] * n
+    entry_caps = [0.0] * n
     for k in range(n - 1, -1, -1):
-        cap = v_end_cap if k == n - 1 else (0.0 if stop_after[k] else entry_cap[k + 1])
-        exit_cap[k] = cap
-        entry_cap[k] = max_end_speed(_reversed(geometries[k]), cap, limits, options)
+        cap = v_end_cap if k == n - 1 else (0.0 if stop_after[k] else entry_caps[k + 1])
+        entry_caps[k], exit_cap[k] = entry_cap(geometries[k], cap, limits, options)
     out: list[TimedPiece] = []
     v_in = v_start
     for k, geometry in enumerate(geometries):
@@ -361,7 +403,7 @@ class ExecutionController:
                 break
         cap = 0.0
         for geometry in reversed(window):
-            cap = max_end_speed(_reversed(geometry), cap, lim, p.timing)
+            cap = entry_cap(geometry, cap, lim, p.timing)[0]
         rule = math.sqrt(2.0 / 3.0 * lim.a_max * ahead[0].abs_length) if ahead else 0.0
         # the band ahead keeps moving until it is fixed: keep a margin on the look-ahead
         return min(lim.v_max, p.look_ahead_margin * cap, rule)
@@ -585,6 +627,7 @@ __all__ = [
     "ControllerParams",
     "ControllerState",
     "ExecutionController",
+    "entry_cap",
     "geometries_of",
     "stopping_length",
     "time_path",

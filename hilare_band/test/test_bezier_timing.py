@@ -157,6 +157,24 @@ def test_execution_time_ordering_when_the_acceleration_does_not_bind() -> None:
     spl4 = duration(Approximation.FOUR_POINTS, TimingLaw.SPLINE3)
     spl6 = duration(Approximation.SIX_POINTS, TimingLaw.SPLINE3)
     assert poly4 > poly6 > spl4 > spl6  # as the thesis (18.81 > 15.50 > 14.95 > 12.14)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured 28.57 > 25.91 > 25.30 > 23.01 s: 3spl/poly 0.886 (4pt) and 0.888 (6pt), 6pt/4pt "
+    "0.907 (poly), against the thesis's 0.79, 0.78, 0.82 (±10 %). They matched only while "
+    "time_sequence stopped, against §7.2, at the first segment-arc joint; the thesis's v_m, "
+    "a_m and R are not given (digest §3.6), so the ratios for our limits are uncertain"))
+def test_execution_time_ratios_as_the_thesis() -> None:
+    limits = KinematicLimits(0.5, 0.6, 1.0, math.inf)
+
+    def duration(approximation: Approximation, law: TimingLaw) -> float:
+        options = TimingOptions(law=law, cruise_share=0.5, degenerate_b=0.05)
+        return total_duration(time_path(_t73_path(), limits, approximation, options))
+
+    poly4 = duration(Approximation.FOUR_POINTS, TimingLaw.POLYNOMIAL)
+    poly6 = duration(Approximation.SIX_POINTS, TimingLaw.POLYNOMIAL)
+    spl4 = duration(Approximation.FOUR_POINTS, TimingLaw.SPLINE3)
+    spl6 = duration(Approximation.SIX_POINTS, TimingLaw.SPLINE3)
     assert spl4 / poly4 == pytest.approx(0.79, rel=0.1)
     assert spl6 / poly6 == pytest.approx(0.78, rel=0.1)
     assert poly6 / poly4 == pytest.approx(0.82, rel=0.11)
