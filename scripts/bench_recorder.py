@@ -34,12 +34,24 @@ discovery):
    process's CPU (``time.process_time`` over the wall time between its first and last message)
    in total and per 10-s interval, and its peak RSS. Target: zero drops.
 
+4. **stall test** (``--stall-test``, run alone, not part of the default run): the suite's
+   traffic at ``--stall-factor``× for ``--stall-seconds`` (5× for 30 s) from a publisher
+   process, recorded by a recorder process (``--stall-recorder``, the same ``record_child``)
+   that this process freezes with SIGSTOP ... SIGCONT for each of ``--stalls`` seconds (0.3 and
+   1), evenly spaced; the missing publication indices read back are attributed to the stall
+   around them (``STALL_BEFORE_S`` before it to ``STALL_AFTER_S`` after) and split by the
+   publisher's QoS. Each of ``--stall-variants`` loads the Fast DDS profile
+   ``hilare/recording/fastdds_shm.xml`` (a larger shared-memory port queue and segment) in no
+   process, the recorder's, the publisher's or both, ``--stall-repeats`` times, interleaved.
+
 Prints JSON (``--json`` writes it too) with the machine, the commit, the load average at start
 and end; ``--markdown`` writes a rendering.
 
 Usage::
 
     scripts/run.sh python scripts/bench_recorder.py [--quick] [--json OUT] [--markdown OUT]
+    scripts/run.sh python scripts/bench_recorder.py --stall-test --stall-variants \
+        none,recorder,publisher,both --stall-repeats 2 [--json OUT] [--markdown OUT]
 """
 
 from __future__ import annotations
@@ -605,8 +617,11 @@ def publisher_main(spec_path: Path, out_path: Path) -> int:
 
 # --- recording a child's traffic ----------------------------------------------------------------
 def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: str,
-                 read_back: bool) -> dict[str, Any]:
-    """Start the publisher child with ``spec``, record its topics here, return the counts."""
+                 read_back: bool, publisher_env: Optional[dict[str, str]] = None,
+                 on_first: Optional[Callable[[float], None]] = None) -> dict[str, Any]:
+    """Start the publisher child with ``spec`` (environment ``publisher_env``, by default this
+    process's), record its topics here, return the counts; ``on_first`` is called with the
+    ``time.monotonic()`` of the first message recorded."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
@@ -626,7 +641,8 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
     stderr = workdir / f"{name}.stderr"
     proc = subprocess.Popen(
         [sys.executable, __file__, "--publisher", str(spec_path), str(out_path)],
-        env=os.environ.copy(), stdout=subprocess.DEVNULL, stderr=stderr.open("wb"),
+        env=os.environ.copy() if publisher_env is None else publisher_env,
+        stdout=subprocess.DEVNULL, stderr=stderr.open("wb"),
         start_new_session=True)
     first: Optional[tuple[float, float]] = None
     last: tuple[float, float] = (0.0, 0.0)
@@ -658,6 +674,8 @@ def record_child(workdir: Path, name: str, spec: dict[str, Any], compression: st
                 if first is None:
                     first = last
                     mark = (now, last[1], count)
+                    if on_first is not None:
+                        on_first(now)
             if mark is not None and now - mark[0] >= CPU_INTERVAL_S:
                 cpu = time.process_time()
                 series.append({"t_s": round(now - first[0], 1) if first else None,
@@ -832,6 +850,186 @@ def suite_table() -> list[dict[str, Any]]:
              "bytes": len(payload_bytes(s.payload)), "source": s.source} for s in SUITE]
 
 
+# --- 4. stall test ------------------------------------------------------------------------------
+STALL_VARIANTS = ("none", "recorder", "publisher", "both")
+"""Where the recorder's Fast DDS profile (``FASTDDS_PROFILE``) is loaded: nowhere, in the
+recorder's process, in the publisher's, in both."""
+STALL_BEFORE_S = 0.5
+STALL_AFTER_S = 3.0
+"""A gap in a topic's publication indices read back at a log time from ``STALL_BEFORE_S``
+before a stall began to ``STALL_AFTER_S`` after it ended is that stall's loss."""
+FIRST_TIMEOUT_S = MATCH_TIMEOUT_S + 30.0
+
+
+def _shm_mapped() -> dict[str, int]:
+    """The Fast DDS shared-memory files this process maps, with their sizes (a listening port's
+    size grows with its ``port_queue_capacity``, a segment's with its ``segment_size``)."""
+    files: dict[str, int] = {}
+    with open("/proc/self/maps") as maps:
+        for line in maps:
+            name = line.split()[-1] if line.split() else ""
+            if name.startswith("/dev/shm/fastrtps_") and name not in files:
+                with contextlib.suppress(OSError):
+                    files[name.removeprefix("/dev/shm/")] = os.path.getsize(name)
+    return files
+
+
+def stall_recorder_main(spec_path: Path, out_path: Path) -> int:
+    """Child process of the stall test: record the suite traffic (``record_child``, the
+    publisher a grandchild, with or without the profile), write the result to ``out_path``;
+    at the first message, write its ``time.monotonic()`` and this process's shared-memory files
+    to ``out_path.with_suffix('.first')`` (the parent times its SIGSTOPs from it)."""
+    from hilare.recording.recorder import FASTDDS_PROFILES_ENV
+
+    spec = json.loads(spec_path.read_text())
+    env = os.environ.copy()
+    if spec["publisher_profile"]:
+        env[FASTDDS_PROFILES_ENV] = spec["profile"]
+    else:
+        env.pop(FASTDDS_PROFILES_ENV, None)
+    first_path = out_path.with_suffix(".first")
+    shm: dict[str, int] = {}
+
+    def on_first(t: float) -> None:
+        shm.update(_shm_mapped())
+        write_json_atomic(first_path, {"t": t})
+
+    res = record_child(spec_path.parent, spec["name"], spec["publisher_spec"], "zstd",
+                       read_back=True, publisher_env=env, on_first=on_first)
+    res["recorder_profile"] = os.environ.get(FASTDDS_PROFILES_ENV)
+    res["recorder_shm_files"] = shm
+    write_json_atomic(out_path, res)
+    return 0
+
+
+def _stall_losses(gaps: list[list[Any]], events: list[dict[str, Any]]) -> None:
+    """Attribute each read-back gap to the stall around it (in place: ``events[i]['lost']``
+    etc.); the rest go to an extra event ``outside``."""
+    kinds = {s.topic: s.qos for s in SUITE}
+    outside: dict[str, Any] = {"stall_s": None, "lost": 0, "topics": [], "by_qos": Counter(),
+                               "gaps": []}
+    for e in events:
+        e.update(lost=0, topics=[], by_qos=Counter())
+    for t, topic, missing in gaps:
+        target = next((e for e in events
+                       if e["t_start_s"] - STALL_BEFORE_S <= t <= e["t_end_s"] + STALL_AFTER_S),
+                      outside)
+        target["lost"] += missing
+        if target is outside and len(outside["gaps"]) < 20:
+            outside["gaps"].append([t, topic, missing])
+        target["by_qos"][kinds.get(topic, "?")] += missing
+        if topic not in target["topics"]:
+            target["topics"].append(topic)
+    for e in [*events, outside]:
+        e["topics"], e["by_qos"] = len(e["topics"]), dict(e["by_qos"])
+    events.append({"outside": True, **outside})
+
+
+def stall_run(workdir: Path, variant: str, factor: float, seconds: float,
+              stalls: Sequence[float], name: str) -> dict[str, Any]:
+    """One run of the stall test: the suite at ``factor``× for ``seconds`` recorded by a child
+    process that is frozen (SIGSTOP ... SIGCONT) for each of ``stalls`` seconds, evenly spaced."""
+    import signal
+
+    from hilare.recording.recorder import FASTDDS_PROFILE, FASTDDS_PROFILES_ENV
+
+    spec = {"name": name, "profile": str(FASTDDS_PROFILE),
+            "publisher_profile": variant in ("publisher", "both"),
+            "publisher_spec": {"mode": "schedule", "seconds": seconds, "factor": factor,
+                               "streams": [asdict(s) for s in SUITE]}}
+    spec_path, out_path = workdir / f"{name}.stall.json", workdir / f"{name}.result.json"
+    spec_path.write_text(json.dumps(spec))
+    env = os.environ.copy()
+    if variant in ("none", "publisher"):
+        env.pop(FASTDDS_PROFILES_ENV, None)
+    else:
+        env[FASTDDS_PROFILES_ENV] = str(FASTDDS_PROFILE)
+    stderr = workdir / f"{name}.recorder.stderr"
+    proc = subprocess.Popen(
+        [sys.executable, __file__, "--stall-recorder", str(spec_path), str(out_path)],
+        env=env, stdout=subprocess.DEVNULL, stderr=stderr.open("wb"), start_new_session=True)
+    first_path = out_path.with_suffix(".first")
+    events: list[dict[str, Any]] = []
+    try:
+        deadline = time.monotonic() + FIRST_TIMEOUT_S
+        while not first_path.is_file():
+            if proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"stall run {name}: no message recorded: {tail(stderr)}")
+            time.sleep(0.01)
+        t_first = json.loads(first_path.read_text())["t"]
+        for k, duration in enumerate(stalls):
+            at = t_first + seconds * (k + 1) / (len(stalls) + 1)
+            time.sleep(max(0.0, at - time.monotonic()))
+            t0 = time.monotonic()
+            os.kill(proc.pid, signal.SIGSTOP)
+            time.sleep(duration)
+            os.kill(proc.pid, signal.SIGCONT)
+            t1 = time.monotonic()
+            events.append({"stall_s": duration, "t_start_s": round(t0 - t_first, 3),
+                           "t_end_s": round(t1 - t_first, 3)})
+        proc.wait(timeout=seconds + 300.0)
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGCONT)
+            proc.kill()
+            proc.wait()
+    if not out_path.is_file():
+        raise RuntimeError(f"stall run {name}: recorder rc {proc.returncode}: {tail(stderr)}")
+    res = json.loads(out_path.read_text())
+    _stall_losses(res.get("gaps", []), events)
+    row = {"variant": variant, "name": name, "factor": factor, "seconds": seconds,
+           "published": res["published_total"], "recorded": res["recorded_total"],
+           "dropped": res["dropped_total"], "events": events,
+           "recorder_profile": res.get("recorder_profile"),
+           "publisher_profile": spec["publisher_profile"],
+           "recorder_shm_files": res.get("recorder_shm_files"),
+           "effective_factor": (res["published_total"] / res["publisher"]["publish_seconds"]
+                                / sum(s.per_s for s in SUITE)
+                                if res.get("published_total")
+                                and res["publisher"].get("publish_seconds") else None),
+           "publisher_max_lag_ms": res["publisher"].get("max_schedule_lag_ms"),
+           "all_acked": res["publisher"].get("all_acked"),
+           "recorder_maxrss_mb": res.get("maxrss_mb"),
+           "recorder_qos": sorted(set(res.get("recorder_qos", {}).values())),
+           "topics_with_drops": {t["topic"]: t["dropped"] for t in res["topics"]
+                                 if t["dropped"]}}
+    print(json.dumps({"stall": {k: row[k] for k in ("variant", "published", "dropped")},
+                      "events": [(e.get("stall_s"), e["lost"]) for e in events]}),
+          file=sys.stderr)
+    return row
+
+
+def bench_stall(workdir: Path, factor: float, seconds: float, stalls: Sequence[float],
+                variants: Sequence[str], repeats: int) -> dict[str, Any]:
+    """The stall test: each variant ``repeats`` times, interleaved."""
+    runs = [stall_run(workdir, v, factor, seconds, stalls, f"stall_{v}_{r}")
+            for r in range(repeats) for v in variants]
+    return {"factor": factor, "seconds": seconds, "stalls_s": list(stalls),
+            "variants": list(variants), "repeats": repeats, "runs": runs}
+
+
+def render_stall(data: dict[str, Any]) -> list[str]:
+    """The stall test as a Markdown table."""
+    rows = []
+    for run in data["runs"]:
+        cells = [run["variant"], f"{run['effective_factor']:.2f}×"
+                 if run.get("effective_factor") else "-", str(run["published"]),
+                 str(run["dropped"])]
+        for e in run["events"]:
+            qos = ", ".join(f"{k} {v}" for k, v in sorted(e["by_qos"].items())) or "-"
+            cells.append(f"{e['lost']} ({qos})")
+        rows.append(cells)
+    header = ["profile loaded in", "effective rate", "published", "dropped"]
+    header += [f"lost at the {s:g}-s stall (by publisher QoS)" for s in data["stalls_s"]]
+    header += ["lost outside the stalls"]
+    return [f"**Stall test**: the suite at {data['factor']:g}× for {data['seconds']:g} s, "
+            f"the recorder's process frozen (SIGSTOP, SIGCONT) for "
+            f"{', '.join(f'{s:g}' for s in data['stalls_s'])} s, evenly spaced; "
+            f"profile `{Path(data['runs'][0]['recorder_profile'] or 'fastdds_shm.xml').name}`"
+            " loaded in no process (none), the recorder's (recorder), the publisher's "
+            "(publisher), both (both):", "", markdown_table(header, rows)]
+
+
 # --- Markdown -----------------------------------------------------------------------------------
 def verdict_ratio(value: Optional[float]) -> str:
     if value is None:
@@ -993,8 +1191,23 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--domain-id", type=int, default=DOMAIN_ID)
     p.add_argument("--json", type=Path, help="also write the result here")
     p.add_argument("--markdown", type=Path, help="write a Markdown rendering here")
+    p.add_argument("--stall-test", action="store_true",
+                   help="run only the stall test: the suite at --stall-factor× for "
+                   "--stall-seconds, the recorder's process frozen for each of --stalls, "
+                   "with and without the recorder's Fast DDS profile")
+    p.add_argument("--stall-seconds", type=float, default=30.0)
+    p.add_argument("--stall-factor", type=float, default=5.0)
+    p.add_argument("--stalls", default="0.3,1.0", help="stall durations [s], comma-separated")
+    p.add_argument("--stall-variants", default="none,recorder",
+                   help=f"where the profile is loaded, of {','.join(STALL_VARIANTS)}")
+    p.add_argument("--stall-repeats", type=int, default=1)
     p.add_argument("--publisher", nargs=2, metavar=("SPEC", "OUT"), help=argparse.SUPPRESS)
+    p.add_argument("--stall-recorder", nargs=2, metavar=("SPEC", "OUT"),
+                   help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    variants = [v for v in args.stall_variants.split(",") if v]
+    if any(v not in STALL_VARIANTS for v in variants):
+        p.error(f"--stall-variants: each of {', '.join(STALL_VARIANTS)}")
     if args.quick:
         args.messages, args.repeats, args.flood_seconds = 30_000, 1, 3.0
         args.nominal_seconds, args.soak_seconds = 10.0, 20.0
@@ -1013,6 +1226,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parse_args(argv)
     if args.publisher:
         return publisher_main(Path(args.publisher[0]), Path(args.publisher[1]))
+    if args.stall_recorder:
+        return stall_recorder_main(Path(args.stall_recorder[0]), Path(args.stall_recorder[1]))
     os.environ.update(isolated_env({"ROS_DOMAIN_ID": str(args.domain_id)}))
     result: dict[str, Any] = {
         "benchmark": "recorder", "machine": machine_info(), "commit": git_commit(),
@@ -1023,12 +1238,22 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result["suite_mix"] = suite_table()
     with tempfile.TemporaryDirectory(prefix="bench_recorder_") as tmp:
         work = Path(tmp)
+        if args.stall_test:
+            result["stall_test"] = bench_stall(
+                work, args.stall_factor, args.stall_seconds,
+                [float(x) for x in args.stalls.split(",") if x.strip()],
+                args.stall_variants.split(","), args.stall_repeats)
+            return _finish(args, result, render_stall(result["stall_test"]))
         result["isolation"] = bench_isolation(work, args.messages, args.repeats)
         rates = [float(r) for r in args.e2e_rates.split(",") if r.strip()]
         result["e2e"] = bench_e2e(work, args.flood_seconds, rates, result["isolation"])
         result["suite_1x"] = bench_suite(work, 1.0, args.nominal_seconds, "suite_1x")
         result["suite_soak"] = bench_suite(work, args.soak_factor, args.soak_seconds,
                                            "suite_soak")
+    return _finish(args, result, render_markdown(result))
+
+
+def _finish(args: argparse.Namespace, result: dict[str, Any], markdown: list[str]) -> int:
     result["loadavg_at_end"] = " ".join(f"{x:.2f}" for x in os.getloadavg())
     text = json.dumps(result, indent=2)
     print(text)
@@ -1036,8 +1261,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         write_json_atomic(args.json, result)
     if args.markdown is not None:
-        args.markdown.write_text("\n".join(["# Recorder benchmark", "",
-                                            *render_markdown(result)]) + "\n")
+        args.markdown.write_text("\n".join(["# Recorder benchmark", "", *markdown]) + "\n")
     return 0
 
 
