@@ -70,10 +70,11 @@ def test_malformed_scenarios_are_refused_with_a_clear_message(data: dict, messag
 
 
 def test_the_same_scenario_with_every_node_in_its_own_process() -> None:
-    # in real time: Loco rightly stops on an odometry older than 0.2 s of simulated time, which
-    # a loaded machine can cause when the simulator runs several times faster than real time
+    # at half real time: Loco rightly stops on an odometry older than 0.2 s of simulated time,
+    # which a loaded or throttled machine causes at 1x (seen on this VM with 6 % CPU steal: four
+    # Python processes on two cores fall behind the simulator's /clock)
     result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), processes=True,
-                          realtime_factor=1.0)
+                          realtime_factor=0.5)
     assert result.passed, result.report()
 
 

@@ -36,6 +36,8 @@ MAX_HANDLERS_PER_SPIN = 12_800
 """Handlers one :meth:`QuiescentSpinner.spin` runs at most before it gives up on quiescence (a
 livelock guard: a step of the full suite runs a few dozen)."""
 DELIVERY_CHECK_TOPIC = "/_hilare/delivery_check"
+MATCH_TIMEOUT = 2.0
+"""[s] of wall time :class:`LocalMatching` waits for a publisher to match a local reader."""
 
 
 class SteppingExecutor(SingleThreadedExecutor):
@@ -139,6 +141,57 @@ class QuiescentSpinner:
                 raise exception
         self.unsettled += 1
         return ran
+
+
+class LocalMatching:
+    """Waits, in wall time, until each publisher of ``nodes()`` has matched every
+    subscription to its topic among them, whenever an endpoint appeared since the last look.
+
+    An endpoint created during a run (a poster reader made by a request's start codel) is
+    matched by DDS discovery, in wall time: a message published before that completes
+    reaches the reader a step or more later, by how much depending on the machine's load,
+    and a stepped run is no longer repeatable. A pair that never matches (incompatible QoS)
+    is given up after ``timeout`` with a warning, and not waited for again.
+    """
+
+    def __init__(self, nodes: Callable[[], list[Node]],
+                 wait: Callable[[Callable[[], bool], float, str], None],
+                 timeout: float = MATCH_TIMEOUT) -> None:
+        self.nodes = nodes
+        self.wait = wait
+        self.timeout = timeout
+        self._signature = -1
+        self._given_up: set[tuple[int, int]] = set()
+        self.unmatched: list[str] = []
+        """Publishers (``node: topic``) that did not match a local reader in time."""
+
+    def settle(self) -> None:
+        """Wait for the matches an endpoint created since the last call needs."""
+        nodes = self.nodes()
+        publishers = [(node, pub) for node in nodes for pub in node.publishers]
+        subscriptions = [sub for node in nodes for sub in node.subscriptions]
+        signature = len(publishers) * 100_003 + len(subscriptions)
+        if signature == self._signature:
+            return
+        self._signature = signature
+        readers: dict[str, int] = {}
+        for sub in subscriptions:
+            readers[sub.topic_name] = readers.get(sub.topic_name, 0) + 1
+        for node, pub in publishers:
+            expected = readers.get(pub.topic_name, 0)
+            if pub.get_subscription_count() >= expected or (id(pub), expected) in \
+                    self._given_up:
+                continue
+            def matched(p: Any = pub, n: int = expected) -> bool:
+                return bool(p.get_subscription_count() >= n)
+            try:
+                self.wait(matched, self.timeout, f"{expected} local reader(s) of {pub.topic_name}")
+            except AssertionError:
+                self._given_up.add((id(pub), expected))
+                self.unmatched.append(f"{node.get_name()}: {pub.topic_name}")
+                node.get_logger().warning(
+                    f"{pub.topic_name}: {expected - pub.get_subscription_count()} local "
+                    f"reader(s) did not match in {self.timeout} s (incompatible QoS?)")
 
 
 def timer_due(nodes: list[Node]) -> bool:

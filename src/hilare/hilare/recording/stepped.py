@@ -201,10 +201,12 @@ class SteppedReplay:
             if self.now_ns < instant:
                 self.now_ns = instant
                 self._set_time(instant)
-            self._await_matching({m.topic for m in batch})
+            self._await_matching({m.topic for m in early})
             for message in early:
                 self.publishers[message.topic].publish(message.data)
             self.spinner.spin()  # the instant's timers, then what they made ready
+            # after the timers: a reader they made (a request's start codel) must be matched
+            self._await_matching({m.topic for m in late})
             for message in late:
                 self.publishers[message.topic].publish(message.data)
             self.published += len(batch)
