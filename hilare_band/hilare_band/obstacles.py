@@ -282,31 +282,6 @@ class RobotShape(Protocol):
     def enclosing_radius(self) -> float:
         """Radius of the smallest circle about the reference point containing the body [m]."""
 
-    def _candidate_segments(self, cfg: FloatArray, obstacles: ObstacleSet
-                            ) -> tuple[FloatArray, FloatArray]:
-        """The segments that can hold each configuration's nearest obstacle: (1, M, 2) starts
-        and ends for all of them, or (N, K, 2) per configuration when that prunes.
-
-        The body lies within ``r`` (its enclosing radius) of the reference point c, so for a
-        segment at distance d_c from c the body's distance is within [d_c − r, d_c + r]: a
-        segment whose d_c − r exceeds the smallest d_c + r cannot be the nearest, nor touch
-        the body. The K kept per configuration are its K nearest by d_c, K the largest count.
-        """
-        s, e = obstacles.starts, obstacles.ends
-        m = s.shape[0]
-        if m <= PRUNE_MIN_SEGMENTS:
-            return s[None], e[None]
-        r = self.enclosing_radius
-        dc, _ = point_segment_distances(cfg[:, :2], s, e)  # (N, M)
-        bound = dc.min(axis=1, keepdims=True) + 2.0 * r
-        k = int(np.max(np.sum(dc <= bound, axis=1)))
-        if k >= m:
-            return s[None], e[None]
-        # in their original order, so that a tie between two nearest segments (a robot
-        # midway between walls) goes to the same one as without pruning
-        nearest = np.sort(np.argpartition(dc, k - 1, axis=1)[:, :k], axis=1)  # (N, K)
-        return s[nearest], e[nearest]
-
     def clearance(self, configs: ArrayLike, obstacles: ObstacleSet) -> Clearance:
         """Clearance of the body at each configuration (N, 3)."""
 
@@ -359,31 +334,6 @@ class DiscShape:
     def enclosing_radius(self) -> float:
         """The disc's radius [m]."""
         return self.radius
-
-    def _candidate_segments(self, cfg: FloatArray, obstacles: ObstacleSet
-                            ) -> tuple[FloatArray, FloatArray]:
-        """The segments that can hold each configuration's nearest obstacle: (1, M, 2) starts
-        and ends for all of them, or (N, K, 2) per configuration when that prunes.
-
-        The body lies within ``r`` (its enclosing radius) of the reference point c, so for a
-        segment at distance d_c from c the body's distance is within [d_c − r, d_c + r]: a
-        segment whose d_c − r exceeds the smallest d_c + r cannot be the nearest, nor touch
-        the body. The K kept per configuration are its K nearest by d_c, K the largest count.
-        """
-        s, e = obstacles.starts, obstacles.ends
-        m = s.shape[0]
-        if m <= PRUNE_MIN_SEGMENTS:
-            return s[None], e[None]
-        r = self.enclosing_radius
-        dc, _ = point_segment_distances(cfg[:, :2], s, e)  # (N, M)
-        bound = dc.min(axis=1, keepdims=True) + 2.0 * r
-        k = int(np.max(np.sum(dc <= bound, axis=1)))
-        if k >= m:
-            return s[None], e[None]
-        # in their original order, so that a tie between two nearest segments (a robot
-        # midway between walls) goes to the same one as without pruning
-        nearest = np.sort(np.argpartition(dc, k - 1, axis=1)[:, :k], axis=1)  # (N, K)
-        return s[nearest], e[nearest]
 
     def clearance(self, configs: ArrayLike, obstacles: ObstacleSet) -> Clearance:
         """Distance from the disc to the obstacles: centre distance minus the radius."""
