@@ -69,10 +69,13 @@ def test_malformed_scenarios_are_refused_with_a_clear_message(data: dict, messag
         load_scenario(data)
 
 
+@pytest.mark.scenario  # `make scenarios`: paced by the wall clock across processes
 def test_the_same_scenario_with_every_node_in_its_own_process() -> None:
     # at half real time: Loco rightly stops on an odometry older than 0.2 s of simulated time,
     # which a loaded or throttled machine causes at 1x (seen on this VM with 6 % CPU steal: four
-    # Python processes on two cores fall behind the simulator's /clock)
+    # Python processes on two cores fall behind the simulator's /clock); even at 0.5x a
+    # fresh-clone CI run ended 0.072 m off the 0.05 m end pose. tests/test_processes.py keeps a
+    # module-in-its-own-process check in `make test`.
     result = run_scenario(load_scenario(SCENARIOS / "elementary_motions.yaml"), processes=True,
                           realtime_factor=0.5)
     assert result.passed, result.report()
