@@ -59,7 +59,10 @@ source "$ROOT/scripts/env.sh" --no-workspace
 build_stamp="$ROOT/install/.hilare-build-stamp"
 cd "$ROOT"
 needs_build=1
-if [ -f "$build_stamp" ] && [ "$build_stamp" -nt "$req_stamp" ]; then
+# A source file removed or moved leaves a dangling link behind --symlink-install, on which
+# the next build fails ("can't copy ... doesn't exist"): drop them, and rebuild.
+dangling="$(find "$ROOT/build" "$ROOT/install" -xtype l -print -delete 2>/dev/null | wc -l)"
+if [ "$dangling" = 0 ] && [ -f "$build_stamp" ] && [ "$build_stamp" -nt "$req_stamp" ]; then
   # --symlink-install links the Python sources: only non-Python files and setup.py need a build.
   changed="$(find "${PACKAGES[@]}" -newer "$build_stamp" -type f \
     \( ! -name '*.py' -o -name setup.py \) ! -path '*/__pycache__/*' ! -path '*/.pytest_cache/*' \

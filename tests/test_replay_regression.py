@@ -87,10 +87,12 @@ def test_avoid_reproduces_its_recorded_reference_from_replayed_inputs(tmp_path: 
     harness = stepping_harness(domain_id=fresh_domain_id())
     try:
         # the recorded run's nodes got their clocks at simulated time 0: attached at the same
-        # time, Avoid's timer keeps the phase it had
+        # time, Avoid's timer keeps the phase it had. /pilo/ref goes before an instant's
+        # timers: in the recorded run, the reader Avoid's start codel made at 0.26 s got that
+        # instant's set-point as its latched value, so Pilo had written it before
         replay = SteppedReplay(harness, open_recording(str(bag)),
                                ReplayOptions(path=str(bag), topics=INPUTS, quiet=True),
-                               start_ns=0)
+                               start_ns=0, early_topics=["/pilo/ref"])
         avoid = harness.add(AvoidModule(
             context=harness.context, parameter_overrides=[Parameter("l_m", value=1.0)]))
         executive = harness.node("executive")
@@ -101,11 +103,12 @@ def test_avoid_reproduces_its_recorded_reference_from_replayed_inputs(tmp_path: 
         client = ModuleClient(executive, "avoid")
         client.action_client("track", AvoidTrack)
         harness.wait(client.servers_ready, what="Avoid's track server")
-        # the request goes in when the recorded one was accepted (its goal status stamp):
-        # which set-points Avoid buffers depends on it
+        # the request goes in when the recorded one was accepted (its goal status stamp),
+        # after that instant's inputs, as Pilo sent it after writing that instant's
+        # set-point: Avoid's new reader gets that set-point as the latched value, and which
+        # set-points Avoid buffers depends on it
         accepted_ns = _track_accepted_ns(bag)
-        replay.run(until_ns=accepted_ns - 1)
-        replay.advance_to(accepted_ns)
+        replay.run(until_ns=accepted_ns)
         handle = client.send("track", AvoidTrack, poster="/pilo/ref", max_age=1.0)
         replay.spinner.spin()
         assert handle.intermediate.done(), "the track request was not accepted at once"

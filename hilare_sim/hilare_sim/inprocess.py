@@ -54,7 +54,8 @@ class InProcessSim:
         self.executive = self.add(lambda **kw: Node("executive", **kw))
         check_synchronous_delivery(self.executive, self.harness.wait)
         self.spinner = QuiescentSpinner(self.harness.executor)
-        self.matching = LocalMatching(lambda: self.harness.nodes, self.harness.wait)
+        assert isinstance(self.harness.executor, SteppingExecutor)
+        self.matching: LocalMatching = self.harness.executor.matching
         self.idle_steps = 0
         """Steps after which no callback could run, so the executor was not spun."""
 
@@ -78,11 +79,9 @@ class InProcessSim:
     def spin_idle(self) -> int:
         """Run every ready callback, and those they make ready, until the graph is quiet
         (:class:`hilare.genom.stepping.QuiescentSpinner`), then wait for DDS to match any
-        endpoint made meanwhile (:class:`~hilare.genom.stepping.LocalMatching`); returns how
-        many handlers ran."""
-        ran = self.spinner.spin()
-        self.matching.settle()
-        return ran
+        endpoint made meanwhile (:class:`~hilare.genom.stepping.LocalMatching`, between
+        passes); returns how many handlers ran."""
+        return self.spinner.spin()
 
     def step(self, steps: int = 1) -> None:
         """Advance the simulation by ``steps`` physics steps, letting every node react.

@@ -21,7 +21,7 @@ from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 
 from hilare.counter.node import CounterModule
-from hilare.genom.client import ExecHandle, FinalReply, ModuleClient
+from hilare.genom.client import ExecHandle, FinalReply, ModuleClient, ServerUnavailableError
 from hilare.genom.module import ConfigError
 from hilare.genom.poster import PosterReader, PosterWriter
 from hilare.testing import RosHarness
@@ -450,3 +450,29 @@ def test_tasks_follow_sim_time_published_on_clock(harness: RosHarness) -> None:
     reply = harness.result(handle.final, what="timeout in sim time")
     assert reply.report.name == "TIMEOUT"
     assert 4 <= reply.result.value <= 6  # 0.5 s of sim time at 10 Hz, one step per period
+
+
+def test_requests_made_before_the_server_exists_are_held_until_it_is_matched(
+        harness: RosHarness) -> None:
+    client = ModuleClient(harness.node("early_client"), "counter")
+    handle = client.send("count_to", CounterCountTo, target=3)
+    step = client.call("set_step", CounterSetStep, step=1)
+    assert client.held_total == 2  # nothing was written to an unmatched endpoint
+    harness.add(CounterModule(context=harness.context,
+                              parameter_overrides=[Parameter("period", value=PERIOD)]))
+    reply: FinalReply = harness.result(handle.final, what="count_to sent before the server")
+    assert reply.ok and reply.result.value == 3
+    assert harness.result(step, what="set_step sent before the server").report.name == "OK"
+
+
+def test_a_request_whose_server_never_appears_ends_with_a_timeout_report(
+        harness: RosHarness) -> None:
+    client = ModuleClient(harness.node("lonely_client"), "nobody", server_timeout_sec=0.2)
+    handle = client.send("count_to", CounterCountTo, target=3)
+    call = client.call("set_step", CounterSetStep, step=1)
+    reply: FinalReply = harness.result(handle.final, what="the held request's timeout")
+    assert reply.status == GoalStatus.STATUS_ABORTED and reply.report.name == "TIMEOUT"
+    assert "/nobody/count_to" in reply.report.message
+    harness.wait(call, what="the held call's timeout")
+    with pytest.raises(ServerUnavailableError, match="/nobody/set_step"):
+        call.result()

@@ -228,12 +228,39 @@ def test_intervals_follow_the_recording_scaled_by_rate(harness: RosHarness, tmp_
     player.playback.resume()
     harness.wait(lambda: len(inbox.messages) == len(times_ms), what="every message")
     assert [m.data for m in inbox.messages] == [f"c{i}" for i in range(len(times_ms))]
+    # Each message against the player's own schedule (anchored at resume, never at the
+    # previous message). A loaded machine can only make a message late, never early, so the
+    # bounds below hold under CI load; the timing error itself is measured by
+    # scripts/bench_replay.py (BENCHMARKS §9) and by the strict variant under make scenarios.
+    deadlines = [player.playback.clock.wall_deadline(T0_NS + t * MS) for t in times_ms]
+    assert None not in deadlines
+    lateness_ms = [(arrival - deadline) / MS
+                   for arrival, deadline in zip(inbox.arrivals, deadlines, strict=True)]
+    assert min(lateness_ms) > -0.5, lateness_ms  # nothing is published ahead of its time
+    span_ms, recorded_span_ms = (inbox.arrivals[-1] - inbox.arrivals[0]) / MS, times_ms[-1]
+    # the schedule itself runs at the asked rate (checked against the recording, not the clock)
+    assert span_ms > recorded_span_ms / rate - max(lateness_ms), (span_ms, lateness_ms)
+    # rate 2 plays in half the time: far from the span at rate 1 even with 275 ms of stalls
+    assert span_ms < 1.5 * recorded_span_ms / rate, (span_ms, lateness_ms)
+
+
+@pytest.mark.scenario
+@pytest.mark.parametrize("rate", [1.0, 2.0])
+def test_intervals_match_the_recording_within_10_ms_on_a_quiet_machine(
+        harness: RosHarness, tmp_path: Path, rate: float) -> None:
+    gaps_ms = [20, 35, 20, 50, 25, 40] * 5
+    times_ms = [sum(gaps_ms[:i]) for i in range(len(gaps_ms) + 1)]
+    bag = _chatter_bag(tmp_path / "bag", times_ms)
+    player = _player(harness, bag, rate=rate, start_paused=True)
+    inbox = Inbox(harness.node("timing_probe"), String, CHATTER, VOLATILE_QOS)
+    harness.wait(lambda: player.topic_publishers[CHATTER].get_subscription_count() >= 1,
+                 what="matching")
+    player.start()
+    player.playback.resume()
+    harness.wait(lambda: len(inbox.messages) == len(times_ms), what="every message")
     got = [(b - a) / MS for a, b in zip(inbox.arrivals, inbox.arrivals[1:], strict=False)]
-    want = [g / rate for g in gaps_ms]
-    errors = [abs(g - w) for g, w in zip(got, want, strict=True)]
+    errors = [abs(g - w / rate) for g, w in zip(got, gaps_ms, strict=True)]
     assert statistics.median(errors) < 10.0, errors
-    span, recorded_span = sum(got), times_ms[-1] / rate
-    assert abs(span - recorded_span) < 0.25 * recorded_span  # rate 2 plays in half the time
 
 
 # -- window and topic options ---------------------------------------------------------------

@@ -3,6 +3,13 @@
 Every call returns at once with rclpy futures, so the same API serves scripts, tests and
 other modules' callbacks without blocking an executor (GenoM's non-blocking
 ``csClientRqstSend``/``ReplyRcv``). Scripts and tests wait with :func:`spin_until`.
+
+A request made before DDS has matched the client with its server is held, not sent: a
+service request or an action's goal, cancel or result request written before the match is
+lost silently, and its future never completes (across processes, discovery takes tens of
+milliseconds to seconds). Held requests go out when the server is matched, polled on a steady
+clock; after ``server_timeout_sec`` they end with a TIMEOUT report (actions) or a
+:class:`ServerUnavailableError` error (services).
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ from typing import Any, Optional
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from rclpy.client import Client
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.task import Future
@@ -24,6 +32,22 @@ from hilare.genom.poster import PosterReader
 from hilare.genom.reports import Report, ReportCatalog
 from hilare_msgs.msg import Activity as ActivityMsg
 from hilare_msgs.srv import Abort
+
+SERVER_POLL_SEC = 0.02
+SERVER_TIMEOUT_SEC = 10.0
+
+
+class ServerUnavailableError(RuntimeError):
+    """No server matched a held control request within the client's timeout."""
+
+
+@dataclass
+class _HeldRequest:
+    is_ready: Callable[[], bool]
+    dispatch: Callable[[], None]
+    give_up: Callable[[str], None]
+    what: str
+    deadline: float
 
 
 @dataclass
@@ -89,11 +113,46 @@ class ExecHandle:
 class ModuleClient:
     """Requests to one module ``name``, from any node."""
 
-    def __init__(self, node: Node, module: str) -> None:
+    def __init__(self, node: Node, module: str,
+                 server_timeout_sec: float = SERVER_TIMEOUT_SEC) -> None:
         self.node = node
         self.module = module
+        self.server_timeout_sec = server_timeout_sec
         self._actions: dict[str, ActionClient] = {}
         self._services: dict[str, Client] = {}
+        self._held: list[_HeldRequest] = []
+        self._poll: Any = None  # steady timer, alive while requests are held
+        self.held_total = 0  # requests that had to wait for their server (diagnostics)
+
+    def _when_ready(self, what: str, is_ready: Callable[[], bool],
+                    dispatch: Callable[[], None], give_up: Callable[[str], None]) -> None:
+        """Run ``dispatch`` now if the server is matched, else once it is (or ``give_up``)."""
+        if is_ready():
+            dispatch()
+            return
+        self.held_total += 1
+        self._held.append(_HeldRequest(is_ready, dispatch, give_up, what,
+                                       time.monotonic() + self.server_timeout_sec))
+        if self._poll is None:
+            # steady time: a held request must not wait for a paused or stepped /clock
+            self._poll = self.node.create_timer(SERVER_POLL_SEC, self._release_held,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _release_held(self) -> None:
+        now = time.monotonic()
+        held, self._held = self._held, []
+        for request in held:
+            if request.is_ready():
+                request.dispatch()
+            elif now >= request.deadline:
+                request.give_up(f"no server for {request.what} matched within "
+                                f"{self.server_timeout_sec:g} s")
+            else:
+                self._held.append(request)
+        if not self._held and self._poll is not None:
+            self._poll.cancel()
+            self.node.destroy_timer(self._poll)
+            self._poll = None
 
     def _name(self, entity: str) -> str:
         return f"/{self.module}/{entity}"
@@ -127,7 +186,14 @@ class ModuleClient:
             goal = action_type.Goal(**fields)
         handle = ExecHandle(request, on_feedback)
         client = self.action_client(request, action_type)
-        sent = client.send_goal_async(goal, feedback_callback=handle._feedback)
+
+        def dispatch() -> None:
+            client.send_goal_async(goal, feedback_callback=handle._feedback).add_done_callback(
+                on_goal_response)
+
+        def give_up(why: str) -> None:
+            handle._finish(FinalReply(GoalStatus.STATUS_ABORTED, None,
+                                      ReportCatalog.TIMEOUT.with_message(why)))
 
         def on_goal_response(future: Future) -> None:
             goal_handle = future.result()
@@ -148,14 +214,24 @@ class ModuleClient:
             result = response.result
             handle._finish(FinalReply(response.status, result, report_from_msg(result.report)))
 
-        sent.add_done_callback(on_goal_response)
+        self._when_ready(self._name(request), client.server_is_ready, dispatch, give_up)
         return handle
 
     def call(self, request: str, srv_type: Any, req: Any = None, **fields: Any) -> Future:
         """Call a control request; the future resolves with the response (``.report``)."""
         if req is None:
             req = srv_type.Request(**fields)
-        return self.service_client(request, srv_type).call_async(req)
+        client = self.service_client(request, srv_type)
+        if client.service_is_ready():
+            return client.call_async(req)
+        reply = Future()
+
+        def dispatch() -> None:
+            client.call_async(req).add_done_callback(lambda done: reply.set_result(done.result()))
+
+        self._when_ready(self._name(request), client.service_is_ready, dispatch,
+                         lambda why: reply.set_exception(ServerUnavailableError(why)))
+        return reply
 
     def abort(self, activity_id: int = Abort.Request.ALL) -> Future:
         """Call ``/<module>/abort`` for one activity or all."""

@@ -13,10 +13,12 @@ same on a quiet or a loaded machine and the same script gives the same run.
 
 from __future__ import annotations
 
+import time
 import weakref
 from collections.abc import Callable
 from typing import Any
 
+from rclpy.duration import Duration
 from rclpy.event_handler import EventHandler
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import (
@@ -26,6 +28,7 @@ from rclpy.executors import (
     await_or_execute,
 )
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 from rclpy.subscription import Subscription
 from rclpy.task import Task
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -58,11 +61,14 @@ class SteppingExecutor(SingleThreadedExecutor):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self._node_order: list[Node] = []
+        self.matching = LocalMatching(self.get_nodes)
+        """Keeps the graph of this executor's nodes matched (see :class:`LocalMatching`)."""
 
     def add_node(self, node: Node) -> bool:
         added = super().add_node(node)
         if added:
             self._node_order.append(node)
+            self.matching.watch(node)
         return added
 
     def remove_node(self, node: Node) -> None:
@@ -113,6 +119,11 @@ class QuiescentSpinner:
 
     def __init__(self, executor: Executor) -> None:
         self.executor = executor
+        matching = getattr(executor, "matching", None)
+        self.between_passes: Callable[[], None] = (
+            matching.settle if isinstance(matching, LocalMatching) else (lambda: None))
+        """Called at the end of every pass: a :class:`SteppingExecutor`'s
+        :meth:`LocalMatching.settle`, for endpoints made other than through a watched node."""
         self._tasks_run: weakref.WeakSet[Task] = weakref.WeakSet()
         self.unsettled = 0
         """Spins that hit :data:`MAX_HANDLERS_PER_SPIN` before the graph went quiet."""
@@ -125,6 +136,7 @@ class QuiescentSpinner:
             try:
                 handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
             except TimeoutException:  # the end of one pass
+                self.between_passes()
                 if not fresh:
                     return ran
                 fresh = False
@@ -145,53 +157,101 @@ class QuiescentSpinner:
 
 class LocalMatching:
     """Waits, in wall time, until each publisher of ``nodes()`` has matched every
-    subscription to its topic among them, whenever an endpoint appeared since the last look.
+    subscription to its topic among them, each subscription every publisher, and each new
+    reader of a latched topic holds the latched value, whenever an endpoint appeared.
 
     An endpoint created during a run (a poster reader made by a request's start codel) is
-    matched by DDS discovery, in wall time: a message published before that completes
-    reaches the reader a step or more later, by how much depending on the machine's load,
-    and a stepped run is no longer repeatable. A pair that never matches (incompatible QoS)
-    is given up after ``timeout`` with a warning, and not waited for again.
+    matched by DDS discovery, in wall time, and sometimes at once: a message published before
+    that completes reaches the reader a step or more later, or never, depending on the
+    machine's load, and a stepped run is no longer repeatable. A node given to :meth:`watch`
+    has each new endpoint matched before ``create_subscription``/``create_publisher``
+    returns, so the codel that made it goes on in a settled graph; :meth:`settle` catches
+    the others. The waits poll DDS's counts and never spin an executor (discovery runs in
+    DDS's own threads), so they can run inside a callback. A pair that never matches
+    (incompatible QoS) is given up after ``timeout`` with a warning, and not waited for again.
     """
 
     def __init__(self, nodes: Callable[[], list[Node]],
-                 wait: Callable[[Callable[[], bool], float, str], None],
                  timeout: float = MATCH_TIMEOUT) -> None:
         self.nodes = nodes
-        self.wait = wait
         self.timeout = timeout
-        self._signature = -1
+        self._signature: tuple[int, ...] = ()
         self._given_up: set[tuple[int, int]] = set()
         self.unmatched: list[str] = []
-        """Publishers (``node: topic``) that did not match a local reader in time."""
+        """Endpoints (``node: topic``) that did not match a local peer in time."""
+
+    def watch(self, node: Node) -> None:
+        """Settle the graph each time ``node`` makes a publisher or a subscription."""
+        make_subscription, make_publisher = node.create_subscription, node.create_publisher
+
+        def create_subscription(*args: Any, **kwargs: Any) -> Any:
+            subscription = make_subscription(*args, **kwargs)
+            self.settle()
+            return subscription
+
+        def create_publisher(*args: Any, **kwargs: Any) -> Any:
+            publisher = make_publisher(*args, **kwargs)
+            self.settle()
+            return publisher
+
+        node.create_subscription = create_subscription  # type: ignore[method-assign]
+        node.create_publisher = create_publisher  # type: ignore[method-assign]
 
     def settle(self) -> None:
         """Wait for the matches an endpoint created since the last call needs."""
         nodes = self.nodes()
         publishers = [(node, pub) for node in nodes for pub in node.publishers]
-        subscriptions = [sub for node in nodes for sub in node.subscriptions]
-        signature = len(publishers) * 100_003 + len(subscriptions)
+        subscriptions = [(node, sub) for node in nodes for sub in node.subscriptions]
+        # identities, not counts: a reader made and another destroyed in one pass changes it
+        signature = (*(id(p) for _, p in publishers), -1, *(id(s) for _, s in subscriptions))
         if signature == self._signature:
             return
         self._signature = signature
         readers: dict[str, int] = {}
-        for sub in subscriptions:
+        writers: dict[str, int] = {}
+        for _, sub in subscriptions:
             readers[sub.topic_name] = readers.get(sub.topic_name, 0) + 1
+        for _, pub in publishers:
+            writers[pub.topic_name] = writers.get(pub.topic_name, 0) + 1
+        # Both sides: a reliable reader drops a sample from a writer it has not matched yet
+        # (a latched value sent at the writer's match), and gets it again only by a later
+        # repair, in wall time.
         for node, pub in publishers:
-            expected = readers.get(pub.topic_name, 0)
-            if pub.get_subscription_count() >= expected or (id(pub), expected) in \
-                    self._given_up:
+            self._await(node, pub, "reader", pub.get_subscription_count,
+                        readers.get(pub.topic_name, 0))
+        for node, sub in subscriptions:
+            self._await(node, sub, "writer", sub.get_publisher_count,
+                        writers.get(sub.topic_name, 0))
+        # A latched writer sends its history to a new reader after the match, from a DDS
+        # thread; the reader's acknowledgement says the value is in its queue.
+        for node, pub in publishers:
+            if pub.qos_profile.durability != DurabilityPolicy.TRANSIENT_LOCAL:
                 continue
-            def matched(p: Any = pub, n: int = expected) -> bool:
-                return bool(p.get_subscription_count() >= n)
-            try:
-                self.wait(matched, self.timeout, f"{expected} local reader(s) of {pub.topic_name}")
-            except AssertionError:
-                self._given_up.add((id(pub), expected))
-                self.unmatched.append(f"{node.get_name()}: {pub.topic_name}")
+            if not pub.wait_for_all_acked(Duration(seconds=self.timeout)):
                 node.get_logger().warning(
-                    f"{pub.topic_name}: {expected - pub.get_subscription_count()} local "
-                    f"reader(s) did not match in {self.timeout} s (incompatible QoS?)")
+                    f"{pub.topic_name}: a local reader did not acknowledge the latched value "
+                    f"in {self.timeout} s")
+
+    def _await(self, node: Node, endpoint: Any, peer: str, count: Callable[[], int],
+               expected: int) -> None:
+        if count() >= expected or (id(endpoint), expected) in self._given_up:
+            return
+        if not _poll(lambda: count() >= expected, self.timeout):
+            self._given_up.add((id(endpoint), expected))
+            self.unmatched.append(f"{node.get_name()}: {endpoint.topic_name}")
+            node.get_logger().warning(
+                f"{endpoint.topic_name}: {expected - count()} local {peer}(s) did not match "
+                f"in {self.timeout} s (incompatible QoS?)")
+
+
+def _poll(condition: Callable[[], bool], timeout: float) -> bool:
+    """Wait (wall time, no executor) until ``condition`` holds; False after ``timeout``."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.0002)
+    return True
 
 
 def timer_due(nodes: list[Node]) -> bool:

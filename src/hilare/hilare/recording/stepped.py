@@ -29,15 +29,13 @@ from rclpy.clock import Clock, ROSClock
 from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hilare.genom.stepping import QuiescentSpinner, SteppingExecutor, timer_due
+from hilare.genom.stepping import LocalMatching, QuiescentSpinner, SteppingExecutor, timer_due
 from hilare.recording.bag_source import BagMessage, BagSource, plan_messages, plan_replay
 from hilare.recording.replay import publisher_specs
 from hilare.recording.replay_options import ReplayOptions
 from hilare.testing import RosHarness
 
 NODE_NAME = "hilare_stepped_replay"
-MATCH_TIMEOUT = 2.0
-"""[s] of wall time to wait for a publisher to match a reader of this process."""
 DEFAULT_STEP_NS = 10_000_000
 """[ns] the in-process simulator's physics step (``hilare_sim`` ``step`` 0.01 s)."""
 
@@ -86,9 +84,12 @@ class SteppedReplay:
                                                                   spec.qos)
                            for spec in self.specs}
         self.outputs = {spec.topic: spec.output for spec in self.specs}
-        self._given_up: dict[str, int] = {}
-        self.unmatched: dict[str, int] = {}
-        """Topics whose publisher could not match every local reader, and how many missed."""
+        # a reader made during the run (a module's poster reader, made by a request) is
+        # matched by DDS in wall time: wait for it, replayed time standing still, before a
+        # message it must receive is published (LocalMatching, between passes too)
+        if not isinstance(harness.executor, SteppingExecutor):
+            raise TypeError("a stepped replay needs a SteppingExecutor (stepping_harness())")
+        self.matching: LocalMatching = harness.executor.matching
         self.spinner = QuiescentSpinner(harness.executor)
         self._time_source = TimeSource()
         self._time_source.ros_time_is_active = True
@@ -106,6 +107,11 @@ class SteppedReplay:
         """Every message of the window has been published."""
         self._set_time(self.now_ns)
 
+    @property
+    def unmatched(self) -> list[str]:
+        """Endpoints (``node: topic``) that did not match a local peer in time."""
+        return self.matching.unmatched
+
     def drive_clock(self, clock: Clock) -> None:
         """Make ``clock`` (a node's) follow the replay's time. Attach a node's clock before
         it creates time-dependent state, as with the in-process simulator."""
@@ -113,35 +119,6 @@ class SteppedReplay:
             raise TypeError(f"only a ROS clock can follow replayed time, got {clock!r}")
         self._time_source.attach_clock(clock)
         self._set_time(self.now_ns)
-
-    def _local_readers(self, topic: str) -> int:
-        return sum(sub.topic_name == topic for node in self.harness.nodes
-                   for sub in node.subscriptions)
-
-    def _await_matching(self, topics: Collection[str]) -> None:
-        """Before publishing on ``topics``, wait (wall time, replayed time standing still)
-        until each publisher has matched every reader of its topic in this process. A reader
-        made during the run (a module's poster reader, created by a request) is matched by
-        DDS discovery, in wall time: a message published before that completes would reach
-        it a step or more later, and the run would no longer be repeatable."""
-        for topic in topics:
-            self._await_readers(topic, self._local_readers(self.outputs[topic]))
-
-    def _await_readers(self, topic: str, expected: int) -> None:
-        publisher, output = self.publishers[topic], self.outputs[topic]
-        if (publisher.get_subscription_count() >= expected
-                or self._given_up.get(topic) == expected):
-            return
-        try:
-            self.harness.wait(lambda: publisher.get_subscription_count() >= expected,
-                              MATCH_TIMEOUT, f"{expected} reader(s) of {output}")
-        except AssertionError:
-            self._given_up[topic] = expected
-            self.unmatched[topic] = expected - publisher.get_subscription_count()
-            self.node.get_logger().warning(
-                f"{output}: {self.unmatched[topic]} reader(s) in this process did not match "
-                f"the replay's publisher in {MATCH_TIMEOUT} s (incompatible QoS?); replaying "
-                "on")
 
     def _set_time(self, ns: int) -> None:
         msg = ClockMsg()
@@ -201,12 +178,11 @@ class SteppedReplay:
             if self.now_ns < instant:
                 self.now_ns = instant
                 self._set_time(instant)
-            self._await_matching({m.topic for m in early})
+            self.matching.settle()
             for message in early:
                 self.publishers[message.topic].publish(message.data)
             self.spinner.spin()  # the instant's timers, then what they made ready
-            # after the timers: a reader they made (a request's start codel) must be matched
-            self._await_matching({m.topic for m in late})
+            # after the timers: a reader they made (a request's start codel) is matched by now
             for message in late:
                 self.publishers[message.topic].publish(message.data)
             self.published += len(batch)
