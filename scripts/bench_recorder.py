@@ -41,7 +41,7 @@ discovery):
    1), evenly spaced; the missing publication indices read back are attributed to the stall
    around them (``STALL_BEFORE_S`` before it to ``STALL_AFTER_S`` after) and split by the
    publisher's QoS. Each of ``--stall-variants`` loads the Fast DDS profile
-   ``hilare/recording/fastdds_shm.xml`` (a larger shared-memory port queue and segment) in no
+   ``hilare/genom/fastdds_shm.xml`` (a larger shared-memory port queue and segment) in no
    process, the recorder's, the publisher's or both, ``--stall-repeats`` times, interleaved.
 
 Prints JSON (``--json`` writes it too) with the machine, the commit, the load average at start
@@ -879,7 +879,7 @@ def stall_recorder_main(spec_path: Path, out_path: Path) -> int:
     publisher a grandchild, with or without the profile), write the result to ``out_path``;
     at the first message, write its ``time.monotonic()`` and this process's shared-memory files
     to ``out_path.with_suffix('.first')`` (the parent times its SIGSTOPs from it)."""
-    from hilare.recording.recorder import FASTDDS_PROFILES_ENV
+    from hilare.genom.transport import FASTDDS_PROFILES_ENV
 
     spec = json.loads(spec_path.read_text())
     env = os.environ.copy()
@@ -931,7 +931,7 @@ def stall_run(workdir: Path, variant: str, factor: float, seconds: float,
     process that is frozen (SIGSTOP ... SIGCONT) for each of ``stalls`` seconds, evenly spaced."""
     import signal
 
-    from hilare.recording.recorder import FASTDDS_PROFILE, FASTDDS_PROFILES_ENV
+    from hilare.genom.transport import FASTDDS_PROFILE, FASTDDS_PROFILES_ENV
 
     spec = {"name": name, "profile": str(FASTDDS_PROFILE),
             "publisher_profile": variant in ("publisher", "both"),
@@ -1047,6 +1047,10 @@ def verdict_drops(run: dict[str, Any]) -> str:
 def render_markdown(data: dict[str, Any]) -> list[str]:
     """Tables of one result (used by bench_report.py's section 11 too)."""
     lines: list[str] = []
+    if "fastdds_profile" in data:
+        profile = data["fastdds_profile"]
+        lines += [f"Fast DDS profile in the recorder's and the publishers' processes: "
+                  f"{'`' + Path(profile).name + '`' if profile else 'none (defaults)'}.", ""]
     iso = data.get("isolation", {})
     rows = []
     for compression, case in iso.get("cases", {}).items():
@@ -1181,6 +1185,9 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=doc)
     p.add_argument("--quick", action="store_true",
                    help="short runs for development (20-s soak)")
+    p.add_argument("--no-fastdds-profile", action="store_true",
+                   help="leave Fast DDS's default transport in every process of the run "
+                        "(by default they load the suite's profile, as the suite does)")
     p.add_argument("--messages", type=int, default=200_000, help="isolation: messages per run")
     p.add_argument("--repeats", type=int, default=5, help="isolation: runs per writer")
     p.add_argument("--flood-seconds", type=float, default=5.0, help="end to end: per case")
@@ -1229,8 +1236,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.stall_recorder:
         return stall_recorder_main(Path(args.stall_recorder[0]), Path(args.stall_recorder[1]))
     os.environ.update(isolated_env({"ROS_DOMAIN_ID": str(args.domain_id)}))
+    profile: Optional[str] = None
+    if not args.stall_test:
+        # every suite process loads it (hilare.genom.transport): this process (the recorder,
+        # before its first participant) and, by inheritance, the publisher child
+        from hilare.genom.transport import FASTDDS_PROFILES_ENV, use_fastdds_profile
+        if args.no_fastdds_profile:
+            os.environ.pop(FASTDDS_PROFILES_ENV, None)
+        else:
+            profile = use_fastdds_profile()
     result: dict[str, Any] = {
         "benchmark": "recorder", "machine": machine_info(), "commit": git_commit(),
+        "fastdds_profile": profile,
         "domain_id": args.domain_id, "quick": args.quick,
         "command": " ".join(["python", "scripts/bench_recorder.py", *(argv or sys.argv[1:])]),
         "target_ratio": TARGET_RATIO,

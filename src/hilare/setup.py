@@ -9,7 +9,7 @@ setup(
     version="0.1.0",
     packages=find_packages(exclude=["test"]),
     package_data={"hilare.models": ["worlds/*.yaml", "profiles/*.yaml"],
-                  "hilare.recording": ["*.xml"]},
+                  "hilare.genom": ["*.xml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

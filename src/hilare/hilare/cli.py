@@ -57,18 +57,14 @@ def _record(args: argparse.Namespace) -> int:
     from rclpy.parameter import Parameter
 
     from hilare.genom.runtime import make_executor
-    from hilare.recording.recorder import (
-        Recorder,
-        RecordingError,
-        prepare_directory,
-        use_fastdds_profile,
-    )
+    from hilare.genom.transport import TransportProfileError, use_fastdds_profile
+    from hilare.recording.recorder import Recorder, RecordingError, prepare_directory
 
     try:
         # before the participant exists: a shared-memory port queue that outlasts a stall
         use_fastdds_profile()
         prepare_directory(args.directory)  # fail before ROS starts
-    except RecordingError as exc:
+    except (RecordingError, TransportProfileError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     rclpy.init()

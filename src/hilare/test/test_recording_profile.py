@@ -1,6 +1,7 @@
-"""The Fast DDS profile the recorder loads (``hilare/recording/fastdds_shm.xml``): well-formed,
-what it sets, applied to a participant created after it is set, and a clear error for a
-malformed one (scripts/bench_recorder.py --stall-test measures what it changes)."""
+"""The suite's Fast DDS profile (``hilare/genom/fastdds_shm.xml``, loaded by every suite
+process and by ``hilare record``/``replay``): well-formed, what it sets, applied to a
+participant created after it is set, and a clear error for a malformed one
+(scripts/bench_recorder.py --stall-test measures what it changes)."""
 
 from __future__ import annotations
 
@@ -12,11 +13,13 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 import pytest
+from rclpy.node import Node
 
-from hilare.recording.recorder import (
+from hilare.genom.runtime import run_node
+from hilare.genom.transport import (
     FASTDDS_PROFILE,
     FASTDDS_PROFILES_ENV,
-    RecordingError,
+    TransportProfileError,
     check_fastdds_profile,
     use_fastdds_profile,
 )
@@ -112,7 +115,7 @@ def test_a_bad_profile_is_a_clear_error(tmp_path: Path, text: str | None, messag
     path = tmp_path / "bad.xml"
     if text is not None:
         path.write_text(text)
-    with pytest.raises(RecordingError, match=message) as info:
+    with pytest.raises(TransportProfileError, match=message) as info:
         use_fastdds_profile({FASTDDS_PROFILES_ENV: str(path)})
     assert str(path) in str(info.value) and FASTDDS_PROFILES_ENV in str(info.value)
 
@@ -126,3 +129,30 @@ def test_hilare_record_rejects_a_malformed_profile(tmp_path: Path) -> None:
     assert out.returncode == 2, out.stderr
     assert "not well-formed XML" in out.stderr and str(bad) in out.stderr
     assert not (tmp_path / "bag").exists()
+
+
+def test_a_suite_process_loads_the_profile_before_its_participant(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(FASTDDS_PROFILES_ENV, raising=False)
+    seen: dict[str, str | None] = {}
+
+    def factory() -> Node:
+        seen["profile"] = os.environ.get(FASTDDS_PROFILES_ENV)
+        raise KeyboardInterrupt  # a Ctrl-C while starting: a clean exit
+
+    assert run_node(factory, args=[]) == 0
+    assert seen == {"profile": str(FASTDDS_PROFILE)}
+
+
+def test_a_suite_process_with_a_bad_profile_exits_with_the_reason(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<profiles/>")
+    monkeypatch.setenv(FASTDDS_PROFILES_ENV, str(bad))
+
+    def factory() -> Node:
+        raise AssertionError("no node may start on a broken transport profile")
+
+    assert run_node(factory, args=[]) == 2
+    assert "not <dds>" in capsys.readouterr().err

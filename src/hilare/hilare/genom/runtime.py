@@ -24,6 +24,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 from hilare.genom.module import ConfigError
+from hilare.genom.transport import TransportProfileError, use_fastdds_profile
 
 SPIN_STEP = 0.1
 """[s] spin_once timeout of :func:`run_node` (``EventsExecutor.spin()`` is unusable)."""
@@ -39,8 +40,14 @@ def make_executor(context: Optional[Context] = None) -> Executor:
 def run_node(factory: Callable[[], Node], args: Optional[Sequence[str]] = None) -> int:
     """``rclpy.init``, build the node, spin until Ctrl-C or shutdown, clean up.
 
-    Returns the process exit code: 2 when the node's configuration is invalid.
+    Returns the process exit code: 2 when the node's configuration or the Fast DDS profile
+    is invalid. The suite's transport profile (:mod:`hilare.genom.transport`) is loaded first.
     """
+    try:
+        use_fastdds_profile()
+    except TransportProfileError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     rclpy.init(args=list(args) if args is not None else sys.argv)
     node: Optional[Node] = None
     executor = make_executor()

@@ -17,27 +17,16 @@ recorder's CPU at five times the suite's traffic); :meth:`Recorder.discover` che
 when a topic's publishers change, that each one can be received, and warns once otherwise
 (:attr:`Recorder.incompatible`).
 
-**Fast DDS profile** (:data:`FASTDDS_PROFILE`, ``fastdds_shm.xml``, loaded through
-``FASTRTPS_DEFAULT_PROFILES_FILE``; :func:`use_fastdds_profile` sets it unless the user has set
-their own, and ``hilare record`` calls it before ``rclpy.init``). Between processes on one host
-Fast DDS moves samples over its shared-memory transport: the writer copies each one into its own
-participant's segment (default 512 KiB) and pushes a descriptor into the reader participant's
-listening port (default 512 descriptors). When the recorder's receive thread does not run (its
-process descheduled on a loaded machine, or frozen), a full port drops every further sample for
-it, and a full writer segment reclaims the buffers still queued for it; a reliable keep-last
-writer (posters: keep-last 1) cannot resend what its history no longer holds, so the samples
-are lost (keep-all /sonar is resent). At five times the suite's traffic (~6000 messages/s)
-either limit is reached in about 0.1 s. The profile gives a participant a port of 16384
-descriptors (~2.7 s at that rate) and an 8-MiB segment, and keeps UDPv4 for discovery and remote
-peers (rmw_fastrtps takes the default participant profile and adds only its discovery
-settings). Measured with ``scripts/bench_recorder.py --stall-test`` (the suite at 5× for 30 s
-from another process, the recorder's process SIGSTOPped for 0.3 s and for 1 s; two runs each):
-with the profile in no process, in the recorder's only or in the publisher's only, 410-536
-messages are lost at the 0.3-s stall and 1848-2218 at the 1-s one; with it in both, none. So
-the recorder's profile is necessary but not sufficient: **the processes it records must load
-the same profile** (their segments hold the samples of a stalled reader). The variable is read
-once per process, when its first participant is created: an in-process recorder (the scenario
-runner's) gets the profile only if it is set before that process's ``rclpy.init``.
+**Fast DDS profile** (:mod:`hilare.genom.transport`): ``hilare record`` loads the suite's
+shared-memory profile before ``rclpy.init``, as every suite process does
+(:func:`hilare.genom.runtime.run_node`). Measured with ``scripts/bench_recorder.py
+--stall-test`` (the suite at 5× for 30 s from another process, the recorder's process
+SIGSTOPped for 0.3 s and for 1 s; two runs each): with the profile in no process, in the
+recorder's only or in the publisher's only, 410-536 messages are lost at the 0.3-s stall and
+1848-2218 at the 1-s one; with it in both, none: a stalled reader's samples wait in the
+writers' segments. The variable is read once per process, when its first participant is
+created: an in-process recorder (the scenario runner's) shares its process's participant, and
+its samples never cross a transport.
 """
 
 from __future__ import annotations
@@ -46,11 +35,9 @@ import functools
 import importlib
 import os
 import time
-from collections.abc import Callable, Iterable, MutableMapping, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import IO, Any, Optional
-from xml.etree import ElementTree
 
 import yaml
 from mcap.writer import CompressionType, Writer
@@ -63,6 +50,13 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
+from hilare.genom.transport import (  # noqa: F401  (re-exported)
+    FASTDDS_PROFILE,
+    FASTDDS_PROFILES_ENV,
+    TransportProfileError,
+    check_fastdds_profile,
+    use_fastdds_profile,
+)
 from hilare.recording.schema import ACTION_PART, SCHEMA_ENCODING, SchemaError, message_definition
 
 COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
@@ -83,45 +77,8 @@ DRAIN_LIMIT = 1000
 at most (so that a flooded topic does not starve the others)."""
 
 
-FASTDDS_PROFILES_ENV = "FASTRTPS_DEFAULT_PROFILES_FILE"
-"""The environment variable Fast DDS 2.x reads its XML profiles from (once per process, when
-the first participant is created)."""
-FASTDDS_PROFILE = Path(__file__).with_name("fastdds_shm.xml")
-"""The Fast DDS profile of the recorder's participant (see the module docstring)."""
-
-
 class RecordingError(Exception):
     """A recording that cannot start (directory not usable, bad option)."""
-
-
-def check_fastdds_profile(path: str | os.PathLike[str]) -> None:
-    """Raise :class:`RecordingError` naming ``path`` when it is not a readable Fast DDS XML
-    profiles file (Fast DDS itself only logs a parse error and goes on with its defaults)."""
-    try:
-        root = ElementTree.parse(path).getroot()
-    except OSError as exc:
-        raise RecordingError(
-            f"Fast DDS profile {path} ({FASTDDS_PROFILES_ENV}): {exc.strerror or exc}") from exc
-    except ElementTree.ParseError as exc:
-        raise RecordingError(
-            f"Fast DDS profile {path} ({FASTDDS_PROFILES_ENV}) is not well-formed XML: "
-            f"{exc}") from exc
-    if root.tag.rsplit("}", 1)[-1] != "dds":
-        raise RecordingError(
-            f"Fast DDS profile {path} ({FASTDDS_PROFILES_ENV}): the root element is "
-            f"<{root.tag.rsplit('}', 1)[-1]}>, not <dds>")
-
-
-def use_fastdds_profile(environ: Optional[MutableMapping[str, str]] = None) -> str:
-    """Make the participant this process creates next load :data:`FASTDDS_PROFILE` (call it
-    before ``rclpy.init``): sets :data:`FASTDDS_PROFILES_ENV` unless it is already set (the
-    user's own profile is kept). Checks the file in use (:func:`check_fastdds_profile`) and
-    returns its path."""
-    env = os.environ if environ is None else environ
-    path = env.get(FASTDDS_PROFILES_ENV) or str(FASTDDS_PROFILE)
-    check_fastdds_profile(path)
-    env[FASTDDS_PROFILES_ENV] = path
-    return path
 
 
 def message_class(type_name: str) -> Any:

@@ -40,6 +40,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
 from hilare.genom.runtime import make_executor
+from hilare.genom.transport import TransportProfileError, use_fastdds_profile
 from hilare.recording.bag_source import (
     BagMessage,
     BagSource,
@@ -382,6 +383,11 @@ def run_replay(options: ReplayOptions, stderr: Optional[IO[str]] = None,
         return 2
     if source.warning:
         print(f"warning: {source.warning}", file=stderr)
+    try:
+        use_fastdds_profile()  # the suite's transport (hilare.genom.transport)
+    except TransportProfileError as exc:
+        print(f"error: {exc}", file=stderr)
+        return 2
     rclpy.init()
     executor = make_executor()
     node = PlayerNode(source, options, plan, specs, progress=stderr)
