@@ -214,11 +214,14 @@ def test_latched_poster_reaches_a_late_joiner_and_streams_stay_volatile(
 
 # -- timing ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("rate", [1.0, 2.0])
-def test_intervals_follow_the_recording_scaled_by_rate(harness: RosHarness, tmp_path: Path,
-                                                       rate: float) -> None:
-    gaps_ms = [20, 35, 20, 50, 25, 40] * 5
-    times_ms = [sum(gaps_ms[:i]) for i in range(len(gaps_ms) + 1)]
+TIMING_GAPS_MS = [20, 35, 20, 50, 25, 40] * 5
+
+
+def _timed_replay(harness: RosHarness, tmp_path: Path, rate: float
+                  ) -> tuple[PlayerNode, Inbox, list[int]]:
+    """Replay chatter recorded at :data:`TIMING_GAPS_MS` intervals; returns the player, what
+    the probe received (with arrival times) and the recorded times [ms]."""
+    times_ms = [sum(TIMING_GAPS_MS[:i]) for i in range(len(TIMING_GAPS_MS) + 1)]
     bag = _chatter_bag(tmp_path / "bag", times_ms)
     player = _player(harness, bag, rate=rate, start_paused=True)
     inbox = Inbox(harness.node("timing_probe"), String, CHATTER, VOLATILE_QOS)
@@ -228,6 +231,13 @@ def test_intervals_follow_the_recording_scaled_by_rate(harness: RosHarness, tmp_
     player.playback.resume()
     harness.wait(lambda: len(inbox.messages) == len(times_ms), what="every message")
     assert [m.data for m in inbox.messages] == [f"c{i}" for i in range(len(times_ms))]
+    return player, inbox, times_ms
+
+
+@pytest.mark.parametrize("rate", [1.0, 2.0])
+def test_intervals_follow_the_recording_scaled_by_rate(harness: RosHarness, tmp_path: Path,
+                                                       rate: float) -> None:
+    player, inbox, times_ms = _timed_replay(harness, tmp_path, rate)
     # Each message against the player's own schedule (anchored at resume, never at the
     # previous message). A loaded machine can only make a message late, never early, so the
     # bounds below hold under CI load; the timing error itself is measured by
@@ -248,18 +258,9 @@ def test_intervals_follow_the_recording_scaled_by_rate(harness: RosHarness, tmp_
 @pytest.mark.parametrize("rate", [1.0, 2.0])
 def test_intervals_match_the_recording_within_10_ms_on_a_quiet_machine(
         harness: RosHarness, tmp_path: Path, rate: float) -> None:
-    gaps_ms = [20, 35, 20, 50, 25, 40] * 5
-    times_ms = [sum(gaps_ms[:i]) for i in range(len(gaps_ms) + 1)]
-    bag = _chatter_bag(tmp_path / "bag", times_ms)
-    player = _player(harness, bag, rate=rate, start_paused=True)
-    inbox = Inbox(harness.node("timing_probe"), String, CHATTER, VOLATILE_QOS)
-    harness.wait(lambda: player.topic_publishers[CHATTER].get_subscription_count() >= 1,
-                 what="matching")
-    player.start()
-    player.playback.resume()
-    harness.wait(lambda: len(inbox.messages) == len(times_ms), what="every message")
+    _player_node, inbox, _times = _timed_replay(harness, tmp_path, rate)
     got = [(b - a) / MS for a, b in zip(inbox.arrivals, inbox.arrivals[1:], strict=False)]
-    errors = [abs(g - w / rate) for g, w in zip(got, gaps_ms, strict=True)]
+    errors = [abs(g - w / rate) for g, w in zip(got, TIMING_GAPS_MS, strict=True)]
     assert statistics.median(errors) < 10.0, errors
 
 
