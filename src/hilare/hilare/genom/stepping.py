@@ -165,9 +165,10 @@ class LocalMatching:
     that completes reaches the reader a step or more later, or never, depending on the
     machine's load, and a stepped run is no longer repeatable. A node given to :meth:`watch`
     has each new endpoint matched before ``create_subscription``/``create_publisher``
-    returns, so the codel that made it goes on in a settled graph; :meth:`settle` catches
-    the others. The waits poll DDS's counts and never spin an executor (discovery runs in
-    DDS's own threads), so they can run inside a callback. A pair that never matches
+    returns, so the codel that made it goes on in a settled graph; :meth:`settle`, run
+    between passes, matches those a node made before it was watched. The waits poll DDS's
+    counts and never spin an executor (discovery runs in DDS's own threads), so they can run
+    inside a callback. A pair that never matches
     (incompatible QoS) is given up after ``timeout`` with a warning, and not waited for again.
     """
 
@@ -175,7 +176,7 @@ class LocalMatching:
                  timeout: float = MATCH_TIMEOUT) -> None:
         self.nodes = nodes
         self.timeout = timeout
-        self._signature: tuple[int, ...] = ()
+        self._dirty = True  # an endpoint may have appeared since the last settle
         self._given_up: set[tuple[int, int]] = set()
         self.unmatched: list[str] = []
         """Endpoints (``node: topic``) that did not match a local peer in time."""
@@ -186,27 +187,29 @@ class LocalMatching:
 
         def create_subscription(*args: Any, **kwargs: Any) -> Any:
             subscription = make_subscription(*args, **kwargs)
+            self._dirty = True
             self.settle()
             return subscription
 
         def create_publisher(*args: Any, **kwargs: Any) -> Any:
             publisher = make_publisher(*args, **kwargs)
+            self._dirty = True
             self.settle()
             return publisher
 
         node.create_subscription = create_subscription  # type: ignore[method-assign]
         node.create_publisher = create_publisher  # type: ignore[method-assign]
+        self._dirty = True  # for the endpoints it made before
 
     def settle(self) -> None:
-        """Wait for the matches an endpoint created since the last call needs."""
+        """Wait for the matches the endpoints made since the last call need (a flag check
+        when none was: this runs at the end of every pass)."""
+        if not self._dirty:
+            return
+        self._dirty = False
         nodes = self.nodes()
         publishers = [(node, pub) for node in nodes for pub in node.publishers]
         subscriptions = [(node, sub) for node in nodes for sub in node.subscriptions]
-        # identities, not counts: a reader made and another destroyed in one pass changes it
-        signature = (*(id(p) for _, p in publishers), -1, *(id(s) for _, s in subscriptions))
-        if signature == self._signature:
-            return
-        self._signature = signature
         readers: dict[str, int] = {}
         writers: dict[str, int] = {}
         for _, sub in subscriptions:
