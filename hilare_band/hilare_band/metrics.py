@@ -90,29 +90,27 @@ class _DistanceFn(Protocol):
 
 
 def _fd_gradients(
-    dist: FloatArray, p: FloatArray, q: FloatArray, step: FloatArray,
-    distance_of: _DistanceFn,
-) -> tuple[FloatArray, FloatArray]:
-    """Forward differences of d(p, q) on both arguments, in one batched call."""
+    p: FloatArray, q: FloatArray, step: FloatArray, distance_of: _DistanceFn,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """d(p, q) and its forward differences on both arguments, in one batched call."""
     n = p.shape[0]
-    ps = [p]
-    qs = [q]
+    # block 0 is (p, q); block 1 + k moves p along axis k, block 4 + k moves q along axis k
+    ps = np.tile(p, (7, 1))
+    qs = np.tile(q, (7, 1))
     for k in range(3):
-        dp = p.copy()
-        dp[:, k] += step[k]
-        ps.append(dp)
-        qs.append(q)
-    for k in range(3):
-        dq = q.copy()
-        dq[:, k] += step[k]
-        ps.append(p)
-        qs.append(dq)
-    values = distance_of(np.concatenate(ps[1:]), np.concatenate(qs[1:])).reshape(6, n)
-    grads = (values - dist[None, :]) / np.concatenate([step, step])[:, None]
-    return grads[:3].T.copy(), grads[3:].T.copy()
+        ps[(1 + k) * n:(2 + k) * n, k] += step[k]
+        qs[(4 + k) * n:(5 + k) * n, k] += step[k]
+    values = distance_of(ps, qs).reshape(7, n)
+    dist = values[0]
+    grads = (values[1:] - dist[None, :]) / np.concatenate([step, step])[:, None]
+    return dist.copy(), grads[:3].T.copy(), grads[3:].T.copy()
 
 
 def _pairs(p: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    if (isinstance(p, np.ndarray) and isinstance(q, np.ndarray) and p.ndim == 2
+            and p.shape == q.shape and p.shape[1] == 3 and p.dtype == np.float64
+            and q.dtype == np.float64 and p.flags.c_contiguous and q.flags.c_contiguous):
+        return p, q  # already what the general path below would return (the band's calls)
     pa = np.atleast_2d(np.asarray(p, dtype=np.float64))
     qa = np.atleast_2d(np.asarray(q, dtype=np.float64))
     if pa.shape[-1] != 3 or qa.shape[-1] != 3:
@@ -206,10 +204,12 @@ class DiffDriveMetric:
         """The obstacles as they are: the footprint is measured directly."""
         return obstacles
 
-    def _terms(
+    def _costs(
         self, p: FloatArray, q: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Distance, first and second rotation, signed translation and its heading."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+               FloatArray]:
+        """Rotate, translate, rotate both ways: forward cost and rotations, the translation's
+        length, backward rotations and cost (the forward ones again when not reversing)."""
         r = self.rotation_radius
         dx = q[:, 0] - p[:, 0]
         dy = q[:, 1] - p[:, 1]
@@ -218,44 +218,59 @@ class DiffDriveMetric:
         a1f = _wrap(phi - p[:, 2])
         a2f = _wrap(q[:, 2] - phi)
         cost_f = r * (np.abs(a1f) + np.abs(a2f)) + length
-        if self.reverse:
-            a1b = _wrap(phi + math.pi - p[:, 2])
-            a2b = _wrap(q[:, 2] - phi - math.pi)
-            cost_b = r * (np.abs(a1b) + np.abs(a2b)) + length
-            back = cost_b < cost_f
-        else:
-            a1b, a2b, cost_b = a1f, a2f, cost_f
-            back = np.zeros(p.shape[0], dtype=bool)
+        if not self.reverse:
+            return cost_f, a1f, a2f, length, a1f, a2f, cost_f
+        a1b = _wrap(phi + math.pi - p[:, 2])
+        a2b = _wrap(q[:, 2] - phi - math.pi)
+        cost_b = r * (np.abs(a1b) + np.abs(a2b)) + length
+        return cost_f, a1f, a2f, length, a1b, a2b, cost_b
+
+    def _cost(self, p: FloatArray, q: FloatArray) -> FloatArray:
+        """The distance alone: :meth:`_terms`' cost without its other outputs."""
+        cost_f, _, _, length, _, _, cost_b = self._costs(p, q)
+        cost = np.where(cost_b < cost_f, cost_b, cost_f)
+        still = length <= 1e-12
+        if still.any():
+            turn = _wrap(q[:, 2] - p[:, 2])
+            cost = np.where(still, self.rotation_radius * np.abs(turn), cost)
+        return cost
+
+    def _terms(
+        self, p: FloatArray, q: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Distance, first and second rotation, signed translation and its heading."""
+        r = self.rotation_radius
+        cost_f, a1f, a2f, length, a1b, a2b, cost_b = self._costs(p, q)
+        back = cost_b < cost_f
         a1 = np.where(back, a1b, a1f)
         a2 = np.where(back, a2b, a2f)
         cost = np.where(back, cost_b, cost_f)
         signed = np.where(back, -length, length)
         # no translation: a single rotation
         still = length <= 1e-12
-        turn = _wrap(q[:, 2] - p[:, 2])
-        a1 = np.where(still, turn, a1)
-        a2 = np.where(still, 0.0, a2)
-        cost = np.where(still, r * np.abs(turn), cost)
-        signed = np.where(still, 0.0, signed)
+        if still.any():
+            turn = _wrap(q[:, 2] - p[:, 2])
+            a1 = np.where(still, turn, a1)
+            a2 = np.where(still, 0.0, a2)
+            cost = np.where(still, r * np.abs(turn), cost)
+            signed = np.where(still, 0.0, signed)
         heading = p[:, 2] + a1
         return cost, a1, a2, signed, heading
 
     def distance(self, p: ArrayLike, q: ArrayLike) -> FloatArray:
         """``r|α1| + |pq| + r|α2|`` for each pair [m]."""
         pa, qa = _pairs(p, q)
-        return self._terms(pa, qa)[0]
+        return self._cost(pa, qa)
 
     def distance_gradients(
         self, p: ArrayLike, q: ArrayLike
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Distances and their forward-difference gradients on both ends."""
         pa, qa = _pairs(p, q)
-        d = self._terms(pa, qa)[0]
         step = np.array([1.0, 1.0, 1.0 / self.angular_scale]) * FD_STEP * max(
             1.0, self.angular_scale
         )
-        gp, gq = _fd_gradients(d, pa, qa, step, lambda a, b: self._terms(a, b)[0])
-        return d, gp, gq
+        return _fd_gradients(pa, qa, step, self._cost)
 
     def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
         """Configurations at a fraction of the path's cost (rotations weighted by r)."""

@@ -199,18 +199,33 @@ class ObstacleSet:
 # -- Euclidean distances ----------------------------------------------------------------------
 
 
+def _point_segment_distances_xy(
+    px: FloatArray, py: FloatArray, sx: FloatArray, sy: FloatArray, ex: FloatArray,
+    ey: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Distances and closest points (x, y) from points to segments, coordinates in separate
+    broadcast arrays: the arithmetic of the (..., 2) form in fewer, cheaper numpy calls."""
+    vx = ex - sx
+    vy = ey - sy
+    ee = vx * vx + vy * vy
+    lam = ((px - sx) * vx + (py - sy) * vy) / np.where(ee > 0.0, ee, 1.0)
+    lam = np.clip(np.where(ee > 0.0, lam, 0.0), 0.0, 1.0)
+    cx = sx + lam * vx
+    cy = sy + lam * vy
+    dx = px - cx
+    dy = py - cy
+    return np.sqrt(dx * dx + dy * dy), cx, cy
+
+
 def point_segment_distances(
     points: FloatArray, starts: FloatArray, ends: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """Distances (..., M) and closest points (..., M, 2) from points (..., 2) to M segments."""
-    p = points[..., None, :]
-    e = ends - starts
-    ee = np.sum(e * e, axis=-1)
-    lam = np.sum((p - starts) * e, axis=-1) / np.where(ee > 0.0, ee, 1.0)
-    lam = np.clip(np.where(ee > 0.0, lam, 0.0), 0.0, 1.0)
-    closest = starts + lam[..., None] * e
-    diff = p - closest
-    return np.sqrt(np.sum(diff * diff, axis=-1)), closest
+    d, cx, cy = _point_segment_distances_xy(
+        points[..., 0, None], points[..., 1, None], starts[..., 0], starts[..., 1],
+        ends[..., 0], ends[..., 1],
+    )
+    return d, np.stack([cx, cy], axis=-1)
 
 
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -348,18 +363,25 @@ class DiscShape:
 PRUNE_MIN_SEGMENTS = 8
 """Below this many obstacle segments :meth:`PolygonShape.clearance` does not prune."""
 
+REACH_MARGIN = 1e-3
+"""Slack [m] on the body's reach (enclosing radius) when screening configurations for the
+crossing and inside-body tests: far above their 1e-12 tolerances and the rounding."""
+
 
 @dataclass(frozen=True)
 class PolygonShape:
     """A polygonal body given in the robot frame (the profile's footprint), (F >= 3, 2)."""
 
     vertices: FloatArray
+    _enclosing: float = field(default=0.0, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         v = np.array(self.vertices, dtype=np.float64).reshape(-1, 2)
         if v.shape[0] < 3 or not np.all(np.isfinite(v)):
             raise ValueError(f"a footprint needs >= 3 finite vertices, got {v.shape[0]}")
         object.__setattr__(self, "vertices", _readonly(v))
+        # asked for twice per clearance call: computed once
+        object.__setattr__(self, "_enclosing", float(np.max(np.hypot(v[:, 0], v[:, 1]))))
 
     @classmethod
     def from_profile(cls, profile: RobotProfile) -> PolygonShape:
@@ -369,7 +391,7 @@ class PolygonShape:
     @property
     def enclosing_radius(self) -> float:
         """Distance from the reference point to the farthest vertex [m]."""
-        return float(np.max(np.hypot(self.vertices[:, 0], self.vertices[:, 1])))
+        return self._enclosing
 
     def world_vertices(self, configs: FloatArray) -> FloatArray:
         """Footprint vertices (N, F, 2) at each configuration."""
@@ -391,9 +413,10 @@ class PolygonShape:
         return np.asarray(np.sum(crosses & (px < x_at), axis=-1) % 2 == 1, dtype=bool)
 
     def _candidate_segments(self, cfg: FloatArray, obstacles: ObstacleSet
-                            ) -> tuple[FloatArray, FloatArray]:
-        """The segments that can hold each configuration's nearest obstacle: (1, M, 2) starts
-        and ends for all of them, or (N, K, 2) per configuration when that prunes.
+                            ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The segments that can hold each configuration's nearest obstacle, as coordinate
+        arrays sx, sy, ex, ey: (1, M) for all of them, or (N, K) per configuration when that
+        prunes; and each configuration's distance (N,) to its nearest segment.
 
         The body lies within ``r`` (its enclosing radius) of the reference point c, so for a
         segment at distance d_c from c the body's distance is within [d_c − r, d_c + r]: a
@@ -401,19 +424,20 @@ class PolygonShape:
         the body. The K kept per configuration are its K nearest by d_c, K the largest count.
         """
         s, e = obstacles.starts, obstacles.ends
+        sx, sy, ex, ey = s[None, :, 0], s[None, :, 1], e[None, :, 0], e[None, :, 1]
         m = s.shape[0]
+        dc = _point_segment_distances_xy(cfg[:, 0:1], cfg[:, 1:2], sx, sy, ex, ey)[0]  # (N, M)
+        dmin = dc.min(axis=1)
         if m <= PRUNE_MIN_SEGMENTS:
-            return s[None], e[None]
-        r = self.enclosing_radius
-        dc, _ = point_segment_distances(cfg[:, :2], s, e)  # (N, M)
-        bound = dc.min(axis=1, keepdims=True) + 2.0 * r
+            return sx, sy, ex, ey, dmin
+        bound = dmin[:, None] + 2.0 * self.enclosing_radius
         k = int(np.max(np.sum(dc <= bound, axis=1)))
         if k >= m:
-            return s[None], e[None]
+            return sx, sy, ex, ey, dmin
         # in their original order, so that a tie between two nearest segments (a robot
         # midway between walls) goes to the same one as without pruning
         nearest = np.sort(np.argpartition(dc, k - 1, axis=1)[:, :k], axis=1)  # (N, K)
-        return s[nearest], e[nearest]
+        return sx[0, nearest], sy[0, nearest], ex[0, nearest], ey[0, nearest], dmin
 
     def clearance(self, configs: ArrayLike, obstacles: ObstacleSet) -> Clearance:
         """Distance footprint–segments for N configurations, vectorised over all pairs.
@@ -422,6 +446,10 @@ class PolygonShape:
         obstacle point is inside the footprint, or a vertex is inside a solid. The gradient
         is ``J_xᵀ n`` with n the unit vector from the obstacle witness to the body witness
         (§5.2, F_ext = −k_p J_xᵀ (d − d_0) ∂d/∂x).
+
+        x and y are kept in separate arrays (same operations, same rounding as the (..., 2)
+        form, far fewer numpy calls on small arrays); the crossing and inside-body tests run
+        only on the configurations that have a segment within reach of the body.
         """
         cfg = as_configurations(configs)
         n = cfg.shape[0]
@@ -429,33 +457,52 @@ class PolygonShape:
             return _no_obstacle(n)
         body = self.world_vertices(cfg)  # (N, F, 2)
         f = body.shape[1]
-        s, e = self._candidate_segments(cfg, obstacles)  # (1 or N, M, 2) each
-        # body vertices to obstacle segments
-        d1, c1 = point_segment_distances(body, s[:, None], e[:, None])  # (N, F, M), (..., 2)
-        # obstacle end points to body edges
-        ends = np.concatenate([s, e], axis=1)  # (1 or N, 2M, 2)
-        edge_a = body
-        edge_b = np.roll(body, -1, axis=1)
-        ev = edge_b - edge_a  # (N, F, 2)
-        rel = ends[:, :, None, :] - edge_a[:, None, :, :]  # (N, 2M, F, 2)
-        ee = np.sum(ev * ev, axis=-1)[:, None, :]
-        lam = np.clip(np.sum(rel * ev[:, None], axis=-1) / np.where(ee > 0, ee, 1.0), 0.0, 1.0)
-        foot = edge_a[:, None] + lam[..., None] * ev[:, None]  # (N, 2M, F, 2)
-        d2 = np.sqrt(np.sum((ends[:, :, None, :] - foot) ** 2, axis=-1))  # (N, 2M, F)
-        # collisions: crossing edges, obstacle points inside the body, body inside a solid
-        crossing = segments_intersect(
-            edge_a[:, :, None, :], edge_b[:, :, None, :], s[:, None], e[:, None]
-        ).any(axis=(1, 2))
-        cos_t, sin_t = np.cos(cfg[:, 2]), np.sin(cfg[:, 2])
-        dx = ends[:, :, 0] - cfg[:, 0:1]
-        dy = ends[:, :, 1] - cfg[:, 1:2]
-        local = np.stack(
-            [cos_t[:, None] * dx + sin_t[:, None] * dy, -sin_t[:, None] * dx + cos_t[:, None] * dy],
-            axis=-1,
+        bx, by = body[..., 0], body[..., 1]
+        sx, sy, ex, ey, dmin = self._candidate_segments(cfg, obstacles)  # (1 or N, M) each
+        m = sx.shape[1]
+        # body vertices to obstacle segments: (N, F, M)
+        d1, c1x, c1y = _point_segment_distances_xy(
+            bx[:, :, None], by[:, :, None], sx[:, None], sy[:, None], ex[:, None], ey[:, None]
         )
-        inside_body = self._contains_body_frame(local).any(axis=1)
-        inside_solid = obstacles.inside_solid(body.reshape(-1, 2)).reshape(n, f).any(axis=1)
-        colliding = np.asarray(crossing | inside_body | inside_solid, dtype=bool)
+        # obstacle end points to body edges: (N, 2M, F)
+        ox = np.concatenate([sx, ex], axis=1)[:, :, None]  # (1 or N, 2M, 1)
+        oy = np.concatenate([sy, ey], axis=1)[:, :, None]
+        nxt = np.arange(1, f + 1) % f
+        evx = bx[:, nxt] - bx  # (N, F)
+        evy = by[:, nxt] - by
+        ee = evx * evx + evy * evy
+        lam = np.clip(((ox - bx[:, None]) * evx[:, None] + (oy - by[:, None]) * evy[:, None])
+                      / np.where(ee > 0, ee, 1.0)[:, None], 0.0, 1.0)
+        foot_x = bx[:, None] + lam * evx[:, None]
+        foot_y = by[:, None] + lam * evy[:, None]
+        d2 = np.sqrt((ox - foot_x) ** 2 + (oy - foot_y) ** 2)
+        # collisions: crossing edges, obstacle points inside the body, body inside a solid;
+        # the first two need a segment within r of the reference point (the body's reach)
+        colliding: BoolArray = np.asarray(
+            obstacles.inside_solid(body.reshape(-1, 2)).reshape(n, f).any(axis=1), dtype=bool
+        )
+        reach = np.flatnonzero(dmin <= self.enclosing_radius + REACH_MARGIN)
+        if reach.size:
+            rs = reach if sx.shape[0] == n else np.zeros(reach.size, dtype=np.intp)
+            s = np.stack([sx[rs], sy[rs]], axis=-1)  # (R, M, 2)
+            e = np.stack([ex[rs], ey[rs]], axis=-1)
+            edge_a = body[reach]
+            edge_b = edge_a[:, nxt]
+            crossing = segments_intersect(
+                edge_a[:, :, None, :], edge_b[:, :, None, :], s[:, None], e[:, None]
+            ).any(axis=(1, 2))
+            ends = np.concatenate([s, e], axis=1)  # (R, 2M, 2)
+            c_r = cfg[reach]
+            cos_t, sin_t = np.cos(c_r[:, 2]), np.sin(c_r[:, 2])
+            dx = ends[:, :, 0] - c_r[:, 0:1]
+            dy = ends[:, :, 1] - c_r[:, 1:2]
+            local = np.stack(
+                [cos_t[:, None] * dx + sin_t[:, None] * dy,
+                 -sin_t[:, None] * dx + cos_t[:, None] * dy],
+                axis=-1,
+            )
+            inside_body = self._contains_body_frame(local).any(axis=1)
+            colliding[reach] |= crossing | inside_body
         # witnesses
         flat1 = d1.reshape(n, -1)
         flat2 = d2.reshape(n, -1)
@@ -465,22 +512,22 @@ class PolygonShape:
         best1 = flat1[rows, i1]
         best2 = flat2[rows, i2]
         use1 = best1 <= best2
-        m = s.shape[1]
         v_idx, s_idx = np.unravel_index(i1, (f, m))
-        body_w1 = body[rows, v_idx]
-        obst_w1 = c1[rows, v_idx, s_idx]
         p_idx, e_idx = np.unravel_index(i2, (2 * m, f))
-        body_w2 = foot[rows, p_idx, e_idx]
-        obst_w2 = np.broadcast_to(ends, (n, *ends.shape[1:]))[rows, p_idx]
-        body_w = np.where(use1[:, None], body_w1, body_w2)
-        obst_w = np.where(use1[:, None], obst_w1, obst_w2)
+        o_rows = rows if ox.shape[0] == n else 0
+        body_wx = np.where(use1, bx[rows, v_idx], foot_x[rows, p_idx, e_idx])
+        body_wy = np.where(use1, by[rows, v_idx], foot_y[rows, p_idx, e_idx])
+        obst_w = np.empty((n, 2))
+        obst_w[:, 0] = np.where(use1, c1x[rows, v_idx, s_idx], ox[o_rows, p_idx, 0])
+        obst_w[:, 1] = np.where(use1, c1y[rows, v_idx, s_idx], oy[o_rows, p_idx, 0])
         dist = np.where(use1, best1, best2)
-        away = body_w - obst_w
-        unit = away / np.where(dist > 0.0, dist, 1.0)[:, None]
-        lever = body_w - cfg[:, :2]
-        grad = np.zeros((n, 3))
-        grad[:, :2] = unit
-        grad[:, 2] = unit[:, 0] * -lever[:, 1] + unit[:, 1] * lever[:, 0]
+        norm = np.where(dist > 0.0, dist, 1.0)
+        unit_x = (body_wx - obst_w[:, 0]) / norm
+        unit_y = (body_wy - obst_w[:, 1]) / norm
+        grad = np.empty((n, 3))
+        grad[:, 0] = unit_x
+        grad[:, 1] = unit_y
+        grad[:, 2] = unit_x * -(body_wy - cfg[:, 1]) + unit_y * (body_wx - cfg[:, 0])
         if np.any(colliding):
             # inside: leave along the reference point's way out
             ref = point_clearance(cfg[colliding, :2], obstacles)
