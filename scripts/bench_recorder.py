@@ -28,7 +28,8 @@ discovery):
    the periods it missed are skipped and counted (as an rclpy timer does; a catch-up burst
    would make keep-last-1 poster writers overwrite their own samples), so the effective rate
    (published messages/s over nominal) is reported too, at 1× for ``--nominal-seconds``
-   and at ``--soak-factor``× for ``--soak-seconds`` (the official run: 5× for 600 s). The
+   and at ``--soak-factor``× for ``--soak-seconds`` (the official run: 5.5× asked, for an
+   effective rate of at least 5×, for 600 s). The
    Recorder (zstd, the default) chooses its QoS from the offers. Per topic: published vs
    recorded, the latter counted by reading the MCAP back with ``mcap.reader``; the recorder
    process's CPU (``time.process_time`` over the wall time between its first and last message)
@@ -1194,7 +1195,9 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--e2e-rates", default="2000,5000", help="end to end: fixed total msg/s")
     p.add_argument("--nominal-seconds", type=float, default=60.0, help="the 1× run")
     p.add_argument("--soak-seconds", type=float, default=600.0, help="the soak run")
-    p.add_argument("--soak-factor", type=float, default=5.0)
+    # 5.5: the Python publisher skips the ticks it is late for (a loaded 2-core VM: 4.62x
+    # effective when asked 5x), so the official run asks 5.5x to offer at least 5x
+    p.add_argument("--soak-factor", type=float, default=5.5)
     p.add_argument("--domain-id", type=int, default=DOMAIN_ID)
     p.add_argument("--json", type=Path, help="also write the result here")
     p.add_argument("--markdown", type=Path, help="write a Markdown rendering here")
