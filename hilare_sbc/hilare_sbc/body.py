@@ -106,6 +106,15 @@ class FootprintEdges:
     inv_length2: FloatArray
     radius: float
     longest_edge: float
+    stacked: tuple[FloatArray, FloatArray, FloatArray] = field(init=False, repr=False)
+    """(vertices (2, V, 1), starts (2, 1, V), deltas (2, 1, V)): x and y stacked on axis 0,
+    so one numpy call does both coordinates in :func:`_closest`."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stacked", (
+            np.ascontiguousarray(self.vertices.T[:, :, None]),
+            np.ascontiguousarray(self.starts.T[:, None, :]),
+            np.ascontiguousarray(self.deltas.T[:, None, :])))
 
     @classmethod
     def of(cls, polygon: FloatArray) -> FootprintEdges:
@@ -137,6 +146,27 @@ def _closest(points: FloatArray, starts: FloatArray, deltas: FloatArray, inv_len
     fy = sy + t * dy
     ex, ey = px - fx, py - fy
     return ex * ex + ey * ey, fx, fy
+
+
+def _closest_stacked(p: FloatArray, s: FloatArray, d: FloatArray, inv_length2: FloatArray
+                     ) -> tuple[FloatArray, FloatArray]:
+    """:func:`_closest` on x/y-stacked operands: points ``p`` (2, N, 1), segment starts ``s``
+    and deltas ``d`` (2, 1, M); returns d2 (N, M) and feet (2, N, M).
+
+    The same operations per element as two separate x and y passes (so the same bits), in
+    half the numpy calls: the arrays are tiny and each call's overhead dominates.
+    """
+    w = p - s
+    w *= d
+    t = w[0] + w[1]
+    t *= inv_length2
+    np.maximum(t, 0.0, out=t)  # clip to [0, 1] in place (np.clip's wrapper costs 2x)
+    np.minimum(t, 1.0, out=t)
+    feet = t * d
+    feet += s
+    e = p - feet
+    e *= e
+    return e[0] + e[1], feet
 
 
 def _pairs(x: FloatArray, y: FloatArray) -> FloatArray:
@@ -189,22 +219,25 @@ def points_to_body(points: FloatArray, footprint: Body) -> tuple[FloatArray, Flo
 
     A point inside the footprint has distance 0 and is its own closest point.
     """
-    if points.shape[0] == 0:
+    n = points.shape[0]
+    if n == 0:
         return np.zeros(0), np.zeros((0, 2))
     edges = _edges(footprint)
-    d2, fx, fy = _closest(points, edges.starts, edges.deltas, edges.inv_length2)
-    k = np.argmin(d2, axis=1)
-    rows = np.arange(points.shape[0])
-    best = np.sqrt(d2[rows, k])
-    body = _pairs(fx[rows, k], fy[rows, k])
+    _, starts, deltas = edges.stacked
+    d2, feet = _closest_stacked(points.T[:, :, None], starts, deltas, edges.inv_length2)
+    flat = d2.argmin(axis=1) + np.arange(0, n * d2.shape[1], d2.shape[1])
+    # the few per-point picks in plain Python (same values as np.where / np.sqrt)
+    best = [math.sqrt(x) for x in d2.ravel()[flat].tolist()]
+    body = np.column_stack((feet[0].ravel()[flat], feet[1].ravel()[flat]))
     # only a point within the circumscribed circle can be inside
-    near = points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1] <= edges.radius ** 2
-    if near.any():
-        inside = np.zeros(points.shape[0], dtype=bool)
-        inside[near] = points_in_polygon(points[near], edges)
-        best = np.where(inside, 0.0, best)
-        body = np.where(inside[:, None], points, body)
-    return best, body
+    r2 = edges.radius ** 2
+    near = [k for k, (x, y) in enumerate(points.tolist()) if x * x + y * y <= r2]
+    if near:
+        inside = np.flatnonzero(points_in_polygon(points[near], edges)).tolist()
+        for k in (near[i] for i in inside):
+            best[k] = 0.0
+            body[k] = points[k]
+    return np.array(best), body
 
 
 def segments_to_body(
@@ -220,37 +253,55 @@ def segments_to_body(
     if k_count == 0:
         return np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))
     edges = _edges(footprint)
-    a, b = segments[:, 0], segments[:, 1]
+    vertices, starts, deltas = edges.stacked
+    v_count = starts.shape[2]
+    # x, y rows of the end points a_0..a_K-1, b_0..b_K-1
+    ends = segments.transpose(2, 1, 0).reshape(2, 2 * k_count)
     # segment end points against the body edges
-    ends = np.concatenate([a, b])  # (2K, 2)
-    d2_end, fx, fy = _closest(ends, edges.starts, edges.deltas, edges.inv_length2)  # (2K, V)
-    j = np.argmin(d2_end, axis=1)
-    rows = np.arange(2 * k_count)
-    d2_end_best = d2_end[rows, j].reshape(2, k_count)
-    body_end = _pairs(fx[rows, j], fy[rows, j]).reshape(2, k_count, 2)
+    d2_end, feet = _closest_stacked(ends[:, :, None], starts, deltas, edges.inv_length2)
+    flat = d2_end.argmin(axis=1) + np.arange(0, 2 * k_count * v_count, v_count)
+    d2_e = d2_end.ravel()[flat].tolist()
+    fx_e, fy_e = feet[0].ravel()[flat].tolist(), feet[1].ravel()[flat].tolist()
     # body vertices against the segments
-    seg_d = b - a
-    d2_vert, gx, gy = _closest(edges.vertices, a, seg_d, _inverse_length2(seg_d))  # (V, K)
-    i = np.argmin(d2_vert, axis=0)
-    cols = np.arange(k_count)
-    d2_vert_best = d2_vert[i, cols]
-    obs_vert = _pairs(gx[i, cols], gy[i, cols])
-    body_vert = edges.vertices[i]
-    use_a = d2_end_best[0] <= d2_end_best[1]
-    d2_e = np.where(use_a, d2_end_best[0], d2_end_best[1])
-    obs_e = np.where(use_a[:, None], a, b)
-    body_e = np.where(use_a[:, None], body_end[0], body_end[1])
-    use_vert = d2_vert_best < d2_e
-    dist = np.sqrt(np.where(use_vert, d2_vert_best, d2_e))
-    obstacle = np.where(use_vert[:, None], obs_vert, obs_e)
-    body = np.where(use_vert[:, None], body_vert, body_e)
+    a = ends[:, :k_count]
+    seg_d = ends[:, k_count:] - a
+    sq = seg_d * seg_d
+    inv = 1.0 / np.maximum(sq[0] + sq[1], 1e-300)  # as _inverse_length2
+    d2_vert, g = _closest_stacked(vertices, a[:, None, :], seg_d[:, None, :], inv)  # (V, K)
+    i = d2_vert.argmin(axis=0)
+    flat = i * k_count + np.arange(k_count)
+    d2_v = d2_vert.ravel()[flat].tolist()
+    gx, gy = g[0].ravel()[flat].tolist(), g[1].ravel()[flat].tolist()
+    corners = edges.vertices[i].tolist()
+    seg = segments.tolist()
+    # the per-segment choices in plain Python: K is a handful, numpy calls cost more
+    dist: list[float] = []
+    obstacle: list[list[float]] = []
+    body: list[list[float]] = []
+    for k in range(k_count):
+        if d2_e[k] <= d2_e[k_count + k]:  # end a nearer than end b
+            d2, obs_e, body_e = d2_e[k], seg[k][0], [fx_e[k], fy_e[k]]
+        else:
+            m = k_count + k
+            d2, obs_e, body_e = d2_e[m], seg[k][1], [fx_e[m], fy_e[m]]
+        if d2_v[k] < d2:  # a body vertex nearer to the segment's inside
+            dist.append(math.sqrt(d2_v[k]))
+            obstacle.append([gx[k], gy[k]])
+            body.append(corners[k])
+        else:
+            dist.append(math.sqrt(d2))
+            obstacle.append(obs_e)
+            body.append(body_e)
     # crossing an edge, or lying inside: distance 0. A segment crossing the outline passes
     # within half an edge of a vertex, and one inside has its end in the circumscribed
     # circle: only those few need the exact tests
-    a2 = a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1]
-    suspect = np.flatnonzero((dist <= edges.longest_edge) | (a2 <= edges.radius ** 2))
-    if suspect.size:
-        sa, sd = a[suspect], seg_d[suspect]
+    r2 = edges.radius ** 2
+    suspect = [k for k in range(k_count)
+               if dist[k] <= edges.longest_edge
+               or seg[k][0][0] * seg[k][0][0] + seg[k][0][1] * seg[k][0][1] <= r2]
+    if suspect:
+        sa = segments[suspect, 0]
+        sd = segments[suspect, 1] - sa
         rx, ry = sd[:, 0:1], sd[:, 1:2]
         sx, sy = edges.deltas[:, 0], edges.deltas[:, 1]
         qx = edges.starts[:, 0] - sa[:, 0:1]
@@ -261,8 +312,9 @@ def segments_to_body(
             u = (qx * ry - qy * rx) / denom
         hits = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
         crossing = np.any(hits, axis=1) | points_in_polygon(sa, edges)
-        dist[suspect[crossing]] = 0.0
-    return dist, obstacle, body
+        for m in np.flatnonzero(crossing).tolist():
+            dist[suspect[m]] = 0.0
+    return np.array(dist), np.array(obstacle), np.array(body)
 
 
 # -- sectors and segment helpers --------------------------------------------------------------

@@ -30,7 +30,6 @@ from numpy.typing import NDArray
 from hilare.models.geometry import FloatArray, Pose2D
 from hilare_sbc.body import (
     RobotModel,
-    closest_on_segments,
     in_sector,
     points_to_body,
     segment_directions,
@@ -121,28 +120,30 @@ class Percept:
 def build_percept(obs: Observation, robot: RobotModel, params: PerceptionParams) -> Percept:
     """Gather the obstacles of ``obs`` and their body distances."""
     seg_list: list[FloatArray] = []
-    src_list: list[IntArray] = []
+    src: list[int] = []
     pts_list: list[FloatArray] = []
-    pts_src: list[IntArray] = []
+    pts_src: list[int] = []
     if params.use_laser and obs.laser is not None:
         seg_list.append(obs.laser.segments)
-        src_list.append(np.full(obs.laser.segments.shape[0], LASER, dtype=np.int64))
+        src += [LASER] * obs.laser.segments.shape[0]
         pts_list.append(obs.laser.points)
-        pts_src.append(np.full(obs.laser.points.shape[0], LASER, dtype=np.int64))
+        pts_src += [LASER] * obs.laser.points.shape[0]
     if params.use_sonar_segments and obs.sonar_segments is not None:
         seg_list.append(obs.sonar_segments.segments)
-        src_list.append(np.full(obs.sonar_segments.segments.shape[0], SONAR, dtype=np.int64))
-    segments = np.concatenate(seg_list) if seg_list else np.zeros((0, 2, 2))
-    source = np.concatenate(src_list) if src_list else np.zeros(0, dtype=np.int64)
+        src += [SONAR] * obs.sonar_segments.segments.shape[0]
+    segments = (np.concatenate(seg_list) if len(seg_list) > 1 else seg_list[0] if seg_list
+                else np.zeros((0, 2, 2)))
+    source = np.array(src, dtype=np.int64)
     if params.use_sonar_echoes and obs.sonar is not None:
         echoes = obs.sonar.valid_points()
         if echoes.shape[0] and segments.shape[0]:
             dist = segment_distances(echoes, segments[:, 0], segments[:, 1])
             echoes = echoes[dist.min(axis=1) > params.explained_margin]
         pts_list.append(echoes)
-        pts_src.append(np.full(echoes.shape[0], SONAR, dtype=np.int64))
-    points = np.concatenate(pts_list) if pts_list else np.zeros((0, 2))
-    pt_source = np.concatenate(pts_src) if pts_src else np.zeros(0, dtype=np.int64)
+        pts_src += [SONAR] * echoes.shape[0]
+    points = (np.concatenate(pts_list) if len(pts_list) > 1 else pts_list[0] if pts_list
+              else np.zeros((0, 2)))
+    pt_source = np.array(pts_src, dtype=np.int64)
     seg_d, seg_o, seg_b = _segments_to_body_near(segments, robot, params.body_range)
     pt_d, pt_b = _points_to_body_near(points, robot, params.body_range)
     return Percept(
@@ -160,15 +161,33 @@ def _segments_to_body_near(segments: FloatArray, robot: RobotModel, body_range: 
     k = segments.shape[0]
     if k == 0:
         return segments_to_body(segments, robot.edges)
-    centre, foot = closest_on_segments(np.zeros((1, 2)), segments[:, 0], segments[:, 1])
-    centre, foot = centre[0], foot[0]
-    near = centre <= robot.edges.radius + body_range
-    if near.all():
+    radius = robot.edges.radius
+    reach = radius + body_range
+    # the centre's foot on each segment, in plain Python with the operations of
+    # closest_on_segments (the same bits; a handful of segments costs less than numpy calls)
+    near: list[bool] = []
+    far_d: list[float] = []
+    far_o: list[list[float]] = []
+    far_b: list[list[float]] = []
+    for (ax, ay), (bx, by) in segments.tolist():
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        t = ((0.0 - ax) * dx + (0.0 - ay) * dy) * (1.0 / (length2 if length2 >= 1e-300
+                                                          else 1e-300))
+        t = t if t >= 0.0 else 0.0  # np.maximum / np.minimum, signed zeros included
+        t = t if t <= 1.0 else 1.0
+        fx, fy = ax + t * dx, ay + t * dy
+        ex, ey = 0.0 - fx, 0.0 - fy
+        centre = math.sqrt(ex * ex + ey * ey)
+        near.append(centre <= reach)
+        far_d.append(centre - radius)
+        far_o.append([fx, fy])
+        scale = radius / (centre if centre >= 1e-12 else 1e-12)
+        far_b.append([fx * scale, fy * scale])
+    if all(near):
         return segments_to_body(segments, robot.edges)
-    dist = centre - robot.edges.radius
-    obstacle = foot.copy()
-    body = foot * (robot.edges.radius / np.maximum(centre, 1e-12))[:, None]
-    if near.any():
+    dist, obstacle, body = np.array(far_d), np.array(far_o), np.array(far_b)
+    if any(near):
         d, o, b = segments_to_body(segments[near], robot.edges)
         dist[near], obstacle[near], body[near] = d, o, b
     return dist, obstacle, body
@@ -179,13 +198,15 @@ def _points_to_body_near(points: FloatArray, robot: RobotModel, body_range: floa
     """:func:`points_to_body` with the same far-obstacle shortcut."""
     if points.shape[0] == 0:
         return points_to_body(points, robot.edges)
-    centre = np.sqrt(points[:, 0] * points[:, 0] + points[:, 1] * points[:, 1])
-    near = centre <= robot.edges.radius + body_range
-    if near.all():
+    radius = robot.edges.radius
+    reach = radius + body_range
+    centre = [math.sqrt(x * x + y * y) for x, y in points.tolist()]
+    near = [c <= reach for c in centre]
+    if all(near):
         return points_to_body(points, robot.edges)
-    dist = centre - robot.edges.radius
-    body = points * (robot.edges.radius / np.maximum(centre, 1e-12))[:, None]
-    if near.any():
+    dist = np.array([c - radius for c in centre])
+    body = points * np.array([radius / (c if c >= 1e-12 else 1e-12) for c in centre])[:, None]
+    if any(near):
         d, b = points_to_body(points[near], robot.edges)
         dist[near], body[near] = d, b
     return dist, body
