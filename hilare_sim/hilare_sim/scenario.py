@@ -93,6 +93,8 @@ class ScenarioResult:
     sim_time: float = 0.0
     wall_time: float = 0.0
     recording: Optional[str] = None
+    recording_error: Optional[str] = None
+    """Why the recording stopped early (a full disk); the run itself went on."""
 
     @property
     def passed(self) -> bool:
@@ -115,6 +117,8 @@ class ScenarioResult:
         factor = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
         if self.recording:
             lines.append(f"  recorded to {self.recording}")
+        if self.recording_error:
+            lines.append(f"  recording error: {self.recording_error}")
         lines.append(f"  {'PASSED' if self.passed else 'FAILED'} in {self.sim_time:.2f} s of "
                      f"simulated time, {self.wall_time:.2f} s of wall time ({factor:.1f}x)")
         return "\n".join(lines)
@@ -291,7 +295,7 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
     finally:
         if bag is not None:
             bag.close()
-            result.recording = bag.directory
+            result.recording, result.recording_error = bag.directory, bag.error
         runtime.close()
         result.wall_time = time.monotonic() - began
     return result

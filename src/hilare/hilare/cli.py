@@ -77,7 +77,7 @@ def _record(args: argparse.Namespace) -> int:
                             compression=args.compression)
         executor.add_node(node)
         print(f"recording to {recorder.path} (Ctrl-C to stop)", file=sys.stderr)
-        while rclpy.ok():
+        while rclpy.ok() and recorder.error is None:
             executor.spin_once(timeout_sec=0.1)
     except RecordingError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -92,6 +92,9 @@ def _record(args: argparse.Namespace) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
+    if recorder is not None and recorder.error is not None:
+        print(f"error: {recorder.error}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -6,6 +6,7 @@ timeouts, never fixed sleeps.
 
 from __future__ import annotations
 
+import errno
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -291,3 +292,87 @@ def test_reindex_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureF
                                          ) -> None:
     assert main(["bag", "reindex", str(tmp_path)]) == 2
     assert "no .mcap file" in capsys.readouterr().err
+
+
+class _DiskWithQuota:
+    """A file on a disk that fills after ``quota`` bytes: writes beyond fail with ENOSPC (what
+    the recorder's stream meets on a full disk), also when closing flushes."""
+
+    def __init__(self, path: str, quota: int) -> None:
+        self._file = open(path, "wb")  # noqa: SIM115  (closed by close())
+        self.quota = quota
+        self.written = 0
+
+    def write(self, data: bytes) -> int:
+        if self.written + len(data) > self.quota:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        self.written += len(data)
+        return self._file.write(data)
+
+    def tell(self) -> int:
+        return self._file.tell()
+
+    def flush(self) -> None:
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._file.closed
+
+
+def test_a_full_disk_stops_the_recording_with_one_error_and_a_closed_readable_file(
+        harness: RosHarness, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from hilare.recording import recorder as recorder_module
+    from hilare.recording.reindex import reindex
+
+    disks: list[_DiskWithQuota] = []
+
+    def small_disk(path: str) -> _DiskWithQuota:
+        disks.append(_DiskWithQuota(path, quota=6_000))
+        return disks[-1]
+
+    monkeypatch.setattr(recorder_module, "open_output", small_disk)
+    bag = tmp_path / "full"
+    scan_pub = harness.node("full_pub").create_publisher(LaserScan, SCAN_TOPIC, STREAM_QOS)
+    recorder = Recorder(harness.node("full_rec"), str(bag), topics=[SCAN_TOPIC],
+                        compression="none", chunk_size=1024, discovery_period=0.05)
+    harness.wait(lambda: SCAN_TOPIC in recorder.topics, what="the recorder to subscribe")
+    harness.wait(lambda: scan_pub.get_subscription_count() >= 1, what="scan match")
+    scans = [_scan(i) for i in range(200)]  # about 26 kB in all: the 6 kB disk fills
+    for msg in scans:
+        scan_pub.publish(msg)
+    harness.wait(lambda: recorder.error is not None, what="the full disk to be noticed")
+    assert "No space left on device" in recorder.error
+    assert f"hilare bag reindex {bag}" in recorder.error
+    assert recorder.closed and disks[0].closed  # stopped, and the file closed
+    stopped_at = recorder.message_count
+    scan_pub.publish(_scan(999))
+    harness.executor.spin_once(timeout_sec=0.05)
+    assert recorder.message_count == stopped_at  # nothing written after the failure
+    recorder.close()  # closing again is harmless
+    assert not (bag / "metadata.yaml").exists()  # no room for it: reindex writes it
+
+    result = reindex(str(bag))  # once there is room: the complete chunks, in order
+    assert 1 <= result.messages <= stopped_at
+    with open(bag / "full_0.mcap", "rb") as stream:
+        recovered = [deserialize_message(m.data, LaserScan)
+                     for _s, _c, m in make_reader(stream).iter_messages()]
+    assert [list(m.ranges) for m in recovered] == [list(m.ranges) for m in
+                                                   scans[: len(recovered)]]
+    assert read_bag_info(str(bag)).message_count == result.messages
+
+
+def test_hilare_record_on_a_full_disk_exits_with_the_error(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    from hilare.recording import recorder as recorder_module
+
+    monkeypatch.setattr(recorder_module, "open_output",
+                        lambda path: _DiskWithQuota(path, quota=0))
+    assert main(["record", str(tmp_path / "bag")]) == 2  # not even the header fits
+    err = capsys.readouterr().err
+    assert err.startswith("error: cannot write to ") and "No space left on device" in err
+    assert "Traceback" not in err

@@ -31,6 +31,7 @@ its samples never cross a transport.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 import os
@@ -202,6 +203,11 @@ class TopicRecord:
     """Publishers on the topic at the last check of their offers."""
 
 
+def open_output(path: str) -> IO[bytes]:
+    """The recording's file (a seam: tests give it a quota to play a full disk)."""
+    return open(path, "wb")  # closed by Recorder.close
+
+
 class Recorder:
     """Record ``topics`` (all topics when None, found on the graph every ``discovery_period``
     seconds) of ``node``'s graph into ``directory``. Call :meth:`close` to finish the bag."""
@@ -228,10 +234,13 @@ class Recorder:
         self.file_name = f"{os.path.basename(self.directory.rstrip(os.sep)) or 'bag'}_0.mcap"
         self.path = os.path.join(self.directory, self.file_name)
         # kept open for the whole recording, closed by close()
-        self._stream: IO[bytes] = open(self.path, "wb")  # noqa: SIM115
-        self.writer = Writer(self._stream, chunk_size=chunk_size,
-                             compression=COMPRESSIONS[compression])
-        self.writer.start(profile="ros2", library="hilare-recorder")
+        try:
+            self._stream: IO[bytes] = open_output(self.path)
+            self.writer = Writer(self._stream, chunk_size=chunk_size,
+                                 compression=COMPRESSIONS[compression])
+            self.writer.start(profile="ros2", library="hilare-recorder")
+        except OSError as exc:
+            raise RecordingError(f"cannot write to {self.path}: {exc.strerror or exc}") from exc
         self.topics: dict[str, TopicRecord] = {}
         self._schemas: dict[str, int] = {}
         self.first_ns: Optional[int] = None
@@ -240,6 +249,9 @@ class Recorder:
         self.incompatible: dict[str, list[str]] = {}
         """Per recorded topic, why some of its publishers are not received (warned once)."""
         self.closed = False
+        self.error: Optional[str] = None
+        """Why the recording stopped before :meth:`close` was asked (a write that failed:
+        a full disk, an I/O error); the file is closed then."""
         self._now_ns = clock_reader(node.get_clock())
         self.discover()
         self._timer = node.create_timer(discovery_period, self.discover)
@@ -275,7 +287,11 @@ class Recorder:
                      if i.topic_type == types[0]]
             if not infos:
                 continue  # no publisher yet: its QoS is unknown
-            self._subscribe(name, types[0], infos)
+            try:
+                self._subscribe(name, types[0], infos)
+            except OSError as exc:  # a full chunk flushed with the channel record
+                self._stop_on_write_error(exc)
+                return
 
     def _check_offers(self, record: TopicRecord) -> None:
         """Warn once per reason when a publisher of ``record``'s topic cannot be received."""
@@ -342,13 +358,28 @@ class Recorder:
         if self.closed:
             return
         now = self._now_ns()
-        self.writer.add_message(channel_id=record.channel_id, log_time=now, data=data,
-                                publish_time=now, sequence=record.count)
+        try:
+            self.writer.add_message(channel_id=record.channel_id, log_time=now, data=data,
+                                    publish_time=now, sequence=record.count)
+        except OSError as exc:
+            self._stop_on_write_error(exc)
+            return
         record.count += 1
         self.message_count += 1
         if self.first_ns is None:
             self.first_ns = now
         self.last_ns = now
+
+    def _stop_on_write_error(self, exc: OSError) -> None:
+        """A write failed (full disk, I/O error): one error, the recording stopped, the file
+        closed as far as the disk allows (its complete chunks stay readable)."""
+        self.error = (
+            f"writing {self.path} failed: {exc.strerror or exc}; recording stopped after "
+            f"{self.message_count} messages. The complete chunks are readable; once there is "
+            f"room, `hilare bag reindex {self.directory}` rebuilds the summary and "
+            "metadata.yaml if they are missing")
+        self.node.get_logger().error(self.error)
+        self.close()
 
     def close(self) -> None:
         """Stop recording, finish the MCAP file and write ``metadata.yaml``."""
@@ -360,8 +391,17 @@ class Recorder:
             if record.subscription is not None:
                 self.node.destroy_subscription(record.subscription)
                 record.subscription = None
-        self.writer.finish()
-        self._stream.close()
+        try:
+            self.writer.finish()
+        except OSError as exc:
+            if self.error is None:  # the summary did not fit: same report as a failed write
+                self._stop_on_write_error(exc)
+        finally:
+            # the buffered tail is lost with the disk; reported above
+            with contextlib.suppress(OSError):
+                self._stream.close()
+        if self.error is not None:
+            return  # no metadata.yaml on a failed disk: reindex writes it later
         with open(os.path.join(self.directory, "metadata.yaml"), "w", encoding="utf-8") as out:
             yaml.safe_dump(self.metadata(), out, sort_keys=False)
 
