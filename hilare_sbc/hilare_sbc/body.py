@@ -240,6 +240,23 @@ def points_to_body(points: FloatArray, footprint: Body) -> tuple[FloatArray, Flo
     return np.array(best), body
 
 
+def segments_touch_outline(starts: FloatArray, deltas: FloatArray,
+                           edges: FootprintEdges) -> BoolArray:
+    """Whether each segment (start, start + delta) crosses an edge of the footprint or starts
+    inside it (its distance to the body is 0 then)."""
+    rx, ry = deltas[:, 0:1], deltas[:, 1:2]
+    sx, sy = edges.deltas[:, 0], edges.deltas[:, 1]
+    qx = edges.starts[:, 0] - starts[:, 0:1]
+    qy = edges.starts[:, 1] - starts[:, 1:2]
+    denom = rx * sy - ry * sx
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = (qx * sy - qy * sx) / denom
+        u = (qx * ry - qy * rx) / denom
+    hits = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
+    result: BoolArray = np.any(hits, axis=1) | points_in_polygon(starts, edges)
+    return result
+
+
 def segments_to_body(
     segments: FloatArray, footprint: Body
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -301,17 +318,7 @@ def segments_to_body(
                or seg[k][0][0] * seg[k][0][0] + seg[k][0][1] * seg[k][0][1] <= r2]
     if suspect:
         sa = segments[suspect, 0]
-        sd = segments[suspect, 1] - sa
-        rx, ry = sd[:, 0:1], sd[:, 1:2]
-        sx, sy = edges.deltas[:, 0], edges.deltas[:, 1]
-        qx = edges.starts[:, 0] - sa[:, 0:1]
-        qy = edges.starts[:, 1] - sa[:, 1:2]
-        denom = rx * sy - ry * sx
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = (qx * sy - qy * sx) / denom
-            u = (qx * ry - qy * rx) / denom
-        hits = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
-        crossing = np.any(hits, axis=1) | points_in_polygon(sa, edges)
+        crossing = segments_touch_outline(sa, segments[suspect, 1] - sa, edges)
         for m in np.flatnonzero(crossing).tolist():
             dist[suspect[m]] = 0.0
     return np.array(dist), np.array(obstacle), np.array(body)

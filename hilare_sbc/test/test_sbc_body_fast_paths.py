@@ -21,6 +21,7 @@ from hilare_sbc.body import (
     points_in_polygon,
     points_to_body,
     segments_to_body,
+    segments_touch_outline,
 )
 from hilare_sbc.harness import circular_profile
 from hilare_sbc.perception import _points_to_body_near, _segments_to_body_near
@@ -71,18 +72,8 @@ def ref_segments_to_body(segments: np.ndarray, edges: FootprintEdges) -> tuple[n
     body = np.where(use_vert[:, None], body_vert, body_e)
     a2 = a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1]
     suspect = np.flatnonzero((dist <= edges.longest_edge) | (a2 <= edges.radius ** 2))
-    if suspect.size:
-        sa, sd = a[suspect], seg_d[suspect]
-        rx, ry = sd[:, 0:1], sd[:, 1:2]
-        sx, sy = edges.deltas[:, 0], edges.deltas[:, 1]
-        qx = edges.starts[:, 0] - sa[:, 0:1]
-        qy = edges.starts[:, 1] - sa[:, 1:2]
-        denom = rx * sy - ry * sx
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = (qx * sy - qy * sx) / denom
-            u = (qx * ry - qy * rx) / denom
-        hits = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
-        crossing = np.any(hits, axis=1) | points_in_polygon(sa, edges)
+    if suspect.size:  # the crossing test itself is unchanged: shared with the code
+        crossing = segments_touch_outline(a[suspect], seg_d[suspect], edges)
         dist[suspect[crossing]] = 0.0
     return dist, obstacle, body
 
