@@ -61,7 +61,11 @@ cd "$ROOT"
 needs_build=1
 # A source file removed or moved leaves a dangling link behind --symlink-install, on which
 # the next build fails ("can't copy ... doesn't exist"): drop them, and rebuild.
-dangling="$(find "$ROOT/build" "$ROOT/install" -xtype l -print -delete 2>/dev/null | wc -l)"
+dangling=0
+if [ -d "$ROOT/build" ] || [ -d "$ROOT/install" ]; then  # a fresh clone has neither
+  dangling="$({ find "$ROOT/build" "$ROOT/install" -xtype l -print -delete 2>/dev/null \
+    || true; } | wc -l)"
+fi
 if [ "$dangling" = 0 ] && [ -f "$build_stamp" ] && [ "$build_stamp" -nt "$req_stamp" ]; then
   # --symlink-install links the Python sources: only non-Python files and setup.py need a build.
   changed="$(find "${PACKAGES[@]}" -newer "$build_stamp" -type f \
