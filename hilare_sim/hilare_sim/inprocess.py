@@ -46,16 +46,19 @@ class InProcessSim:
     def __init__(self, **sim_parameters: Any) -> None:
         self.harness = RosHarness(executor_factory=lambda context: SteppingExecutor(
             context=context))
+        own = getattr(self.harness.executor, "matching", None)
+        # another executor (a benchmark's diagnostic with rclpy's stock one): watch here
+        self._watch = own is None
+        self.matching: LocalMatching = (own if isinstance(own, LocalMatching)
+                                        else LocalMatching(lambda: list(self.harness.nodes)))
         params = [Parameter(k, value=v) for k, v in {"mode": "fast", **sim_parameters}.items()]
-        self.sim = self.harness.add(SimNode(context=self.harness.context,
-                                            parameter_overrides=params,
-                                            start_parameter_services=False))
+        self.sim = self._spin_node(SimNode(context=self.harness.context,
+                                           parameter_overrides=params,
+                                           start_parameter_services=False))
         self.sim.step_externally()
         self.executive = self.add(lambda **kw: Node("executive", **kw))
         check_synchronous_delivery(self.executive, self.harness.wait)
         self.spinner = QuiescentSpinner(self.harness.executor)
-        assert isinstance(self.harness.executor, SteppingExecutor)
-        self.matching: LocalMatching = self.harness.executor.matching
         self.idle_steps = 0
         """Steps after which no callback could run, so the executor was not spun."""
 
@@ -74,7 +77,13 @@ class InProcessSim:
         kwargs.setdefault("start_parameter_services", False)
         node = factory(context=self.harness.context, **kwargs)
         self.sim.drive_clock(node.get_clock())
-        return self.harness.add(node)
+        return self._spin_node(node)
+
+    def _spin_node(self, node: NodeT) -> NodeT:
+        self.harness.add(node)
+        if self._watch:
+            self.matching.watch(node)
+        return node
 
     def spin_idle(self) -> int:
         """Run every ready callback, and those they make ready, until the graph is quiet
