@@ -67,13 +67,12 @@ def test_pilo_with_avoidance_past_a_wall_inside_the_clearing_distance() -> None:
     assert result.passed, result.report()
 
 
-@pytest.mark.scenario  # `make scenarios`: two outcomes seen, clearance 0.108 or 0.098 m
 @pytest.mark.timeout(300)
 def test_pilo_polyline_with_avoidance_past_two_unknown_boxes() -> None:
-    # Not deterministic yet: Avoid's /pilo/ref reader is made by the track request, and the
-    # latched sample reaches it after DDS matching, in wall time; the runs then differ and the
-    # smallest clearance lands on either side of d_nc = 0.10 m (fresh-clone CI, 41e4701 vs
-    # fb846fc, same code).
+    # Back in make test: Avoid's /pilo/ref reader, made by the track request, is matched and
+    # holds the latched set-point when it is made (LocalMatching.watch); before, that sample
+    # came after DDS matching, in wall time, and the smallest clearance landed at 0.108 or
+    # 0.098 m from one run to the next. Now 0.106 m in every run.
     # P1/P2 (digest §5): OK at the end of the polyline, no collision, clearance >= d_nc, axle
     # within 0.15 m of (13, 3); the robot gets there ~25 s after the last set-point (l_m
     # buffering plus two detours), which Pilo waits for while the robot moves
