@@ -182,3 +182,11 @@ def test_avoid_brakes_on_new_laser_segments_before_its_next_cycle() -> None:
         assert len(commands) > sent and commands[-1] < v_before
     finally:
         run.close()
+
+
+@pytest.mark.timeout(300)
+def test_pilo_ends_with_timeout_and_stops_the_robot_when_the_tracker_never_replies() -> None:
+    result = run_scenario(load_scenario(BASE_SCENARIOS / "pilo_end_timeout.yaml"))
+    assert result.passed, result.report()  # TIMEOUT, and the robot stands afterwards
+    execute = next(s for s in result.steps if s.label.startswith("pilo.execute"))
+    assert "no final reply from the tracker" in execute.detail
