@@ -456,13 +456,16 @@ def test_requests_made_before_the_server_exists_are_held_until_it_is_matched(
         harness: RosHarness) -> None:
     client = ModuleClient(harness.node("early_client"), "counter")
     handle = client.send("count_to", CounterCountTo, target=3)
-    step = client.call("set_step", CounterSetStep, step=1)
+    step = client.call("set_step", CounterSetStep, step=2)
     assert client.held_total == 2  # nothing was written to an unmatched endpoint
     harness.add(CounterModule(context=harness.context,
                               parameter_overrides=[Parameter("period", value=PERIOD)]))
+    later = client.call("set_step", CounterSetStep, step=3)  # behind the held ones
+    assert client.held_total == 3
     reply: FinalReply = harness.result(handle.final, what="count_to sent before the server")
-    assert reply.ok and reply.result.value == 3
+    assert reply.ok and reply.result.value == 3  # steps are clamped at the target
     assert harness.result(step, what="set_step sent before the server").report.name == "OK"
+    assert harness.result(later, what="the later set_step").previous_step == 2  # in order
 
 
 def test_a_request_whose_server_never_appears_ends_with_a_timeout_report(

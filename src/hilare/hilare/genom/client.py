@@ -126,8 +126,9 @@ class ModuleClient:
 
     def _when_ready(self, what: str, is_ready: Callable[[], bool],
                     dispatch: Callable[[], None], give_up: Callable[[str], None]) -> None:
-        """Run ``dispatch`` now if the server is matched, else once it is (or ``give_up``)."""
-        if is_ready():
+        """Run ``dispatch`` now if the server is matched, else once it is (or ``give_up``).
+        Behind held requests it waits its turn: a module's requests go out in order."""
+        if not self._held and is_ready():
             dispatch()
             return
         self.held_total += 1
@@ -222,7 +223,7 @@ class ModuleClient:
         if req is None:
             req = srv_type.Request(**fields)
         client = self.service_client(request, srv_type)
-        if client.service_is_ready():
+        if not self._held and client.service_is_ready():
             return client.call_async(req)
         reply = Future()
 
