@@ -204,16 +204,10 @@ def _replies(result: ScenarioResult, step: int) -> list[tuple[str, str]]:
 
 
 @pytest.mark.timeout(300)
-def test_contact_parallelize_and_wall_chain_plan() -> None:
-    result = run_scenario(load_scenario(SCENARIOS / "sbc_contact_wall_chain.yaml"))
-    assert result.passed, result.report()
-    assert _replies(result, 0) == [("SBC_MOVE_TO_CONTACT", "OK"), ("SBC_PARALLELIZE", "OK"),
-                                   ("SBC_WALL_FOLLOW", "OK")]
-
-
-@pytest.mark.timeout(300)
-def test_the_wall_chain_plan_with_the_rectangular_hilare2() -> None:
-    result = run_scenario(load_scenario(SCENARIOS / "sbc_contact_wall_chain_hilare2.yaml"))
+@pytest.mark.parametrize("scenario", ["sbc_contact_wall_chain",  # the disc robot
+                                      "sbc_contact_wall_chain_hilare2"])  # the rectangle
+def test_contact_parallelize_and_wall_chain_plan(scenario: str) -> None:
+    result = run_scenario(load_scenario(SCENARIOS / f"{scenario}.yaml"))
     assert result.passed, result.report()
     assert _replies(result, 0) == [("SBC_MOVE_TO_CONTACT", "OK"), ("SBC_PARALLELIZE", "OK"),
                                    ("SBC_WALL_FOLLOW", "OK")]

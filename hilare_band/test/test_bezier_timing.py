@@ -145,17 +145,23 @@ def test_profiles_stay_within_the_limits(law: TimingLaw, approximation: Approxim
     assert timed[cusp - 1].v_end == 0.0 and timed[-1].v_end == 0.0
 
 
-def test_execution_time_ordering_when_the_acceleration_does_not_bind() -> None:
+def _t73_durations() -> tuple[float, float, float, float]:
+    """Execution times [s] of the T7.3 path (4-point and 6-point Bezier, each with the
+    polynomial and the 3-spline law) when the acceleration does not bind."""
     limits = KinematicLimits(0.5, 0.6, 1.0, math.inf)
 
     def duration(approximation: Approximation, law: TimingLaw) -> float:
         options = TimingOptions(law=law, cruise_share=0.5, degenerate_b=0.05)
         return total_duration(time_path(_t73_path(), limits, approximation, options))
 
-    poly4 = duration(Approximation.FOUR_POINTS, TimingLaw.POLYNOMIAL)
-    poly6 = duration(Approximation.SIX_POINTS, TimingLaw.POLYNOMIAL)
-    spl4 = duration(Approximation.FOUR_POINTS, TimingLaw.SPLINE3)
-    spl6 = duration(Approximation.SIX_POINTS, TimingLaw.SPLINE3)
+    return (duration(Approximation.FOUR_POINTS, TimingLaw.POLYNOMIAL),
+            duration(Approximation.SIX_POINTS, TimingLaw.POLYNOMIAL),
+            duration(Approximation.FOUR_POINTS, TimingLaw.SPLINE3),
+            duration(Approximation.SIX_POINTS, TimingLaw.SPLINE3))
+
+
+def test_execution_time_ordering_when_the_acceleration_does_not_bind() -> None:
+    poly4, poly6, spl4, spl6 = _t73_durations()
     assert poly4 > poly6 > spl4 > spl6  # as the thesis (18.81 > 15.50 > 14.95 > 12.14)
 
 
@@ -165,16 +171,7 @@ def test_execution_time_ordering_when_the_acceleration_does_not_bind() -> None:
     "time_sequence stopped, against §7.2, at the first segment-arc joint; the thesis's v_m, "
     "a_m and R are not given (digest §3.6), so the ratios for our limits are uncertain"))
 def test_execution_time_ratios_as_the_thesis() -> None:
-    limits = KinematicLimits(0.5, 0.6, 1.0, math.inf)
-
-    def duration(approximation: Approximation, law: TimingLaw) -> float:
-        options = TimingOptions(law=law, cruise_share=0.5, degenerate_b=0.05)
-        return total_duration(time_path(_t73_path(), limits, approximation, options))
-
-    poly4 = duration(Approximation.FOUR_POINTS, TimingLaw.POLYNOMIAL)
-    poly6 = duration(Approximation.SIX_POINTS, TimingLaw.POLYNOMIAL)
-    spl4 = duration(Approximation.FOUR_POINTS, TimingLaw.SPLINE3)
-    spl6 = duration(Approximation.SIX_POINTS, TimingLaw.SPLINE3)
+    poly4, poly6, spl4, spl6 = _t73_durations()
     assert spl4 / poly4 == pytest.approx(0.79, rel=0.1)
     assert spl6 / poly6 == pytest.approx(0.78, rel=0.1)
     assert poly6 / poly4 == pytest.approx(0.82, rel=0.11)

@@ -51,13 +51,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
-from hilare.genom.transport import (  # noqa: F401  (re-exported)
-    FASTDDS_PROFILE,
-    FASTDDS_PROFILES_ENV,
-    TransportProfileError,
-    check_fastdds_profile,
-    use_fastdds_profile,
-)
 from hilare.recording.schema import ACTION_PART, SCHEMA_ENCODING, SchemaError, message_definition
 
 COMPRESSIONS = {"none": CompressionType.NONE, "zstd": CompressionType.ZSTD,
