@@ -40,7 +40,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hilare.models.geometry import FloatArray
+from hilare.models.geometry import FloatArray, wrap_angle, wrap_angles
 from hilare_band.dynamics import damped_step, step_bounds
 from hilare_band.obstacles import ObstacleSet, RobotShape, chords_blocked
 
@@ -238,8 +238,10 @@ class ElasticBand:
         params: Optional[ElasticBandParams] = None,
         start_heading: Optional[float] = None,
         goal_heading: Optional[float] = None,
+        reverse: bool = False,
     ) -> None:
         pts = validate_path(particles, "particles")
+        self.reverse = bool(reverse)
         self.params = params if params is not None else ElasticBandParams()
         self.shape = shape
         self.obstacles = obstacles
@@ -248,10 +250,12 @@ class ElasticBand:
         first = self.q[1] - self.q[0]
         last = self.q[-1] - self.q[-2]
         self.start_heading = (
-            float(math.atan2(first[1], first[0])) if start_heading is None else start_heading
+            self._robot_heading(float(math.atan2(first[1], first[0])))
+            if start_heading is None else start_heading
         )
         self.goal_heading = (
-            float(math.atan2(last[1], last[0])) if goal_heading is None else goal_heading
+            self._robot_heading(float(math.atan2(last[1], last[0])))
+            if goal_heading is None else goal_heading
         )
         for name, value in (("start_heading", self.start_heading),
                             ("goal_heading", self.goal_heading)):
@@ -272,8 +276,12 @@ class ElasticBand:
         params: Optional[ElasticBandParams] = None,
         start_heading: Optional[float] = None,
         goal_heading: Optional[float] = None,
+        reverse: bool = False,
     ) -> ElasticBand:
         """A band along a planner's polyline (Fig. 5.2 a), resampled at ``max_spacing``/2.
+
+        ``reverse``: the robot drives it backwards (the band after a cusp, Fig. 5.7 e); the
+        headings stay the robot's, the band's direction is opposite.
 
         Raises:
             ValueError: malformed path (see :func:`validate_path`).
@@ -288,7 +296,7 @@ class ElasticBand:
                 f"the path needs {dense.shape[0]} particles, more than max_particles "
                 f"= {p.max_particles}"
             )
-        band = cls(dense, shape, obstacles, p, start_heading, goal_heading)
+        band = cls(dense, shape, obstacles, p, start_heading, goal_heading, reverse)
         clear = band.shape.clearance(band.configurations(), obstacles)
         bad = np.flatnonzero(clear.colliding | (clear.distance <= p.clearance_margin))
         if bad.size:
@@ -312,8 +320,18 @@ class ElasticBand:
         """(m, 2) particle positions (a copy)."""
         return self.q.copy()
 
+    def _robot_heading(self, band_direction: float) -> float:
+        """The robot's heading where the band runs along ``band_direction``."""
+        return wrap_angle(band_direction + math.pi) if self.reverse else band_direction
+
+    def _direction_vector(self, robot_heading: float) -> FloatArray:
+        """Unit vector of the band's direction where the robot has ``robot_heading``."""
+        direction = robot_heading + math.pi if self.reverse else robot_heading
+        return np.array([math.cos(direction), math.sin(direction)])
+
     def headings(self) -> FloatArray:
-        """(m,) band direction at each particle: start/goal headings at the ends, chords else."""
+        """(m,) robot heading at each particle: start/goal headings at the ends, chords else
+        (turned by π on a reverse band)."""
         m = self.q.shape[0]
         h = np.empty(m)
         h[0] = self.start_heading
@@ -321,6 +339,8 @@ class ElasticBand:
         if m > 2:
             d = self.q[2:] - self.q[:-2]
             h[1:-1] = np.arctan2(d[:, 1], d[:, 0])
+            if self.reverse:
+                h[1:-1] = wrap_angles(h[1:-1] + math.pi)
         return h
 
     def configurations(self) -> FloatArray:
@@ -352,8 +372,8 @@ class ElasticBand:
         angles = np.abs(self.turning_angles())
         allowed = 0.5 * (lengths[:-1] + lengths[1:]) / r_min * (1.0 + tolerance) + 1e-9
         bad = [int(i) + 1 for i in np.flatnonzero(angles > allowed)]
-        start = np.array([math.cos(self.start_heading), math.sin(self.start_heading)])
-        goal = np.array([math.cos(self.goal_heading), math.sin(self.goal_heading)])
+        start = self._direction_vector(self.start_heading)
+        goal = self._direction_vector(self.goal_heading)
         first = abs(math.atan2(_cross(start, chords[0]), float(start @ chords[0])))
         last = abs(math.atan2(_cross(chords[-1], goal), float(chords[-1] @ goal)))
         if first > 0.5 * lengths[0] / r_min * (1.0 + tolerance) + 1e-9:
@@ -427,7 +447,8 @@ class ElasticBand:
         )
         last = pts[-1] - pts[-2]
         self.goal_heading = (
-            float(math.atan2(last[1], last[0])) if goal_heading is None else float(goal_heading)
+            self._robot_heading(float(math.atan2(last[1], last[0])))
+            if goal_heading is None else float(goal_heading)
         )
         self.status = BandStatus.OPTIMIZING
 
@@ -485,8 +506,8 @@ class ElasticBand:
             f[2:] += push * left[1:]
             f[:-2] += push * left[:-1]
             f[1:-1] -= push * (left[1:] + left[:-1])
-        start = np.array([math.cos(self.start_heading), math.sin(self.start_heading)])
-        goal = np.array([math.cos(self.goal_heading), math.sin(self.goal_heading)])
+        start = self._direction_vector(self.start_heading)
+        goal = self._direction_vector(self.goal_heading)
         first, last = chords[0], chords[-1]
         theta_s = math.atan2(_cross(start, first), float(start @ first))
         theta_g = math.atan2(_cross(last, goal), float(last @ goal))
@@ -653,12 +674,104 @@ class ElasticBand:
         return band
 
 
+@dataclass(frozen=True)
+class CuspedBand:
+    """A band split at a cusp (Fig. 5.7 e): forwards to the cusp, then backwards to the goal.
+
+    The robot's heading is continuous at the cusp (``forward.goal_heading ==
+    backward.start_heading``); only the direction of travel flips.
+    """
+
+    forward: ElasticBand
+    backward: ElasticBand
+    overshoot: float
+    """Distance of the cusp beyond the goal, along the goal heading [m]."""
+
+    @property
+    def cusp(self) -> FloatArray:
+        return self.forward.particles[-1]
+
+    def curvature_violations(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        return self.forward.curvature_violations(), self.backward.curvature_violations()
+
+    def run(self, max_cycles: int) -> tuple[ElasticBandReport, ElasticBandReport]:
+        return self.forward.run(max_cycles), self.backward.run(max_cycles)
+
+
+def _unsettled(which: str, report: ElasticBandReport, cycles: int) -> str:
+    if report.curvature_violations:
+        return f"{which} band bends too much at {list(report.curvature_violations)}"
+    if report.status is BandStatus.BLOCKED:
+        return f"{which} band blocked"
+    return f"{which} band not converged after {cycles} updates (speed {report.max_speed:.2g} m/s)"
+
+
+def split_with_cusp(
+    band: ElasticBand,
+    overshoots: Optional[tuple[float, ...]] = None,
+    cycles: int = 2000,
+) -> CuspedBand:
+    """Fig. 5.7 e: when repulsion near the fixed goal beats the MDT, drive past the goal to a
+    cusp on the goal's heading line and back into the goal on a second, reverse band.
+
+    The thesis gives no placement rule; ours tries cusps ``overshoots`` metres beyond the goal
+    (default 1, 2, 3 and 4 R_min), nearest first, and keeps the first whose two bands both
+    converge (CONVERGED: a band still moving may bend more later) within ``cycles`` updates
+    without a curvature violation. The forward band is
+    ``band`` (its particles kept) extended from the goal to the cusp, so the old goal becomes a
+    free particle and the bend near it can relax; the reverse band is the straight goal-cusp
+    chord, driven backwards.
+
+    Raises:
+        ValueError: the MDT is off (there is no curvature bound to restore).
+        InfeasibleBandError: no candidate cusp gives two feasible bands within the bound.
+    """
+    r_min = band.params.min_turning_radius
+    if r_min <= 0.0:
+        raise ValueError("a cusp restores the curvature bound; with R_min = 0 there is none")
+    if band.reverse:
+        raise ValueError("split a forward band (a reverse band already ends a manoeuvre)")
+    candidates = overshoots if overshoots is not None else tuple(k * r_min for k in (1, 2, 3, 4))
+    goal = band.particles[-1]
+    heading = band.goal_heading
+    along = np.array([math.cos(heading), math.sin(heading)])
+    reasons: list[str] = []
+    for overshoot in candidates:
+        if not (math.isfinite(overshoot) and overshoot > 0.0):
+            raise ValueError(f"overshoots must be finite and > 0, got {overshoot!r}")
+        cusp = goal + overshoot * along
+        try:
+            backward = ElasticBand.from_path(
+                [cusp, goal], band.shape, band.obstacles, band.params,
+                start_heading=heading, goal_heading=heading, reverse=True,
+            )
+            ElasticBand.from_path([goal, cusp], band.shape, band.obstacles, band.params)
+        except InfeasibleBandError as err:
+            reasons.append(f"{overshoot:g} m: {err}")
+            continue
+        forward = band.with_params()
+        forward.extend([goal, cusp], goal_heading=heading)
+        split = CuspedBand(forward, backward, float(overshoot))
+        reports = split.run(cycles)
+        problems = [_unsettled(which, report, cycles)
+                    for which, report in zip(("forward", "reverse"), reports, strict=True)
+                    if report.status is not BandStatus.CONVERGED
+                    or report.curvature_violations]
+        if not problems:
+            return split
+        reasons.append(f"{overshoot:g} m: " + "; ".join(problems))
+    raise InfeasibleBandError("no cusp beyond the goal restores the curvature bound ("
+                              + " | ".join(reasons) + ")")
+
+
 __all__ = [
     "BandStatus",
+    "CuspedBand",
     "ElasticBand",
     "ElasticBandParams",
     "ElasticBandReport",
     "InfeasibleBandError",
     "resample_polyline",
+    "split_with_cusp",
     "validate_path",
 ]

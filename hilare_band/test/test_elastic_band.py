@@ -1,4 +1,4 @@
-"""Elastic band of chapter 5 (digest T5.1-T5.5, T5.8): contraction, repulsion, MDT, states."""
+"""Elastic band of chapter 5 (digest T5.1-T5.6, T5.8): contraction, repulsion, MDT, cusps."""
 
 import math
 
@@ -11,6 +11,7 @@ from hilare_band.elastic_band import (
     ElasticBand,
     ElasticBandParams,
     InfeasibleBandError,
+    split_with_cusp,
 )
 from hilare_band.obstacles import DiscShape, ObstacleSet, point_clearance
 
@@ -121,19 +122,77 @@ def test_bending_torque_bounds_the_curvature_and_follows_the_start_heading() -> 
     assert start_angle(with_mdt) < 0.5 * start_angle(without)
 
 
-def test_obstacle_near_the_fixed_goal_breaks_the_curvature_bound_and_it_is_reported() -> None:
-    params = ElasticBandParams(**MDT)
-    band = ElasticBand.from_path([(0, 0), (5, 0), (10, 0)], ROBOT, ObstacleSet.empty(), params,
-                                 start_heading=0.0, goal_heading=0.0)
+def _straight_mdt_band() -> ElasticBand:
+    band = ElasticBand.from_path([(0, 0), (5, 0), (10, 0)], ROBOT, ObstacleSet.empty(),
+                                 ElasticBandParams(**MDT), start_heading=0.0, goal_heading=0.0)
     band.run(100)
+    return band
+
+
+# T5.5 (d), moved so that the goal itself stays free: repulsion beats the MDT
+DISC_NEAR_GOAL = ObstacleSet.from_polygons([Point(9.0, 0.2).buffer(0.5, quad_segs=16)])
+
+
+def test_obstacle_near_the_fixed_goal_breaks_the_curvature_bound_and_it_is_reported() -> None:
+    band = _straight_mdt_band()
     assert band.curvature_violations().size == 0
-    # T5.5 (d), moved so that the goal itself stays free: repulsion beats the MDT
-    disc = ObstacleSet.from_polygons([Point(9.0, 0.2).buffer(0.5, quad_segs=16)])
-    band.set_obstacles(disc)
+    band.set_obstacles(DISC_NEAR_GOAL)
     report = band.run(600)
     assert report.colliding == ()
     assert report.curvature_violations, "the violation must be reported"
     assert max(report.curvature_violations) >= report.particles - 6  # near the goal
+
+
+def test_a_reverse_band_bends_against_the_direction_of_travel() -> None:
+    # driven backwards from (3, 0) to (0, 0) facing +x: chords point along -x, which is
+    # straight for a reverse band and a half-turn at both ends for a forward one
+    path = [(3.0, 0.0), (0.0, 0.0)]
+    params = ElasticBandParams(**MDT)
+    backward = ElasticBand.from_path(path, ROBOT, ObstacleSet.empty(), params, 0.0, 0.0,
+                                     reverse=True)
+    forward = ElasticBand.from_path(path, ROBOT, ObstacleSet.empty(), params, 0.0, 0.0)
+    assert backward.curvature_violations().size == 0
+    assert set(forward.curvature_violations().tolist()) >= {0, forward.particles.shape[0] - 1}
+    assert np.allclose(backward.headings(), 0.0)  # the robot's heading, not the chords'
+    assert np.allclose(backward.bending_forces(), 0.0)
+
+
+def test_a_cusp_beyond_the_goal_keeps_the_heading_continuous() -> None:
+    band = _straight_mdt_band()
+    split = split_with_cusp(band)
+    assert split.overshoot == 1.0  # the nearest candidate works in free space
+    assert np.allclose(split.cusp, (11.0, 0.0))
+    assert split.forward.goal_heading == split.backward.start_heading == 0.0
+    assert not split.forward.reverse and split.backward.reverse
+    assert np.array_equal(split.backward.particles[-1], band.particles[-1])
+    assert split.backward.goal_heading == band.goal_heading
+    assert all(v.size == 0 for v in split.curvature_violations())
+
+
+def test_a_cusp_inside_an_obstacle_is_refused_with_every_candidates_reason() -> None:
+    band = _straight_mdt_band()
+    band.set_obstacles(ObstacleSet.from_polygons([box(10.5, -2.0, 11.0, 2.0)]))
+    with pytest.raises(InfeasibleBandError, match=r"1 m: .*collides.* 4 m: .*collides"):
+        split_with_cusp(band)
+    flat = ElasticBand.from_path([(0, 0), (10, 0)], ROBOT, ObstacleSet.empty())
+    with pytest.raises(ValueError, match="R_min = 0"):
+        split_with_cusp(flat)
+
+
+@pytest.mark.scenario  # about 20 s: 6000 updates of a 60-particle band
+@pytest.mark.xfail(strict=True, raises=InfeasibleBandError, reason=(
+    "T5.6: the forward band to a cusp 4 m beyond the goal meets the bound while it contracts "
+    "(2000 updates) but not at rest: the uniform tension concentrates the last turn on the "
+    "penultimate particle (0.197 rad) and the end angle exceeds δs/(2R_min)·1.1 from about "
+    "5000 updates on, still after 12000; nearer cusps (1-3 m) bend after 500-2000. At rest the "
+    "end excess is about k_c·δs·θ/k_mdt (0.016 rad here), above the 10 % tolerance (0.0125)"))
+def test_t56_a_cusp_and_a_second_band_restore_the_curvature_bound_near_the_goal() -> None:
+    band = _straight_mdt_band()
+    band.set_obstacles(DISC_NEAR_GOAL)
+    assert band.run(600).curvature_violations  # T5.5 (d)
+    split = split_with_cusp(band, overshoots=(4.0,), cycles=6000)
+    assert all(v.size == 0 for v in split.curvature_violations())
+    assert split.backward.goal_heading == band.goal_heading
 
 
 def test_a_box_blocking_the_corridor_makes_the_band_blocked() -> None:
