@@ -517,7 +517,17 @@ class BubbleBand:
         bary = self.metric.interpolate(c[:-2], c[2:], frac)
         pairs_a = np.concatenate([c[:-1], c[1:-1]])
         pairs_b = np.concatenate([c[1:], bary])
-        d_all, g_first, g_second = self.metric.distance_gradients(pairs_a, pairs_b)
+        # only the partials the forces use: the connection terms act along the band (x, y of
+        # both ends of a pair), the contraction on the whole of p_i (not on the barycentre);
+        # nothing on immovable centres
+        wanted_first = np.zeros((2 * n - 3, 3), dtype=bool)
+        wanted_second = np.zeros((2 * n - 3, 3), dtype=bool)
+        wanted_first[: n - 1, :2] = self.movable[:-1, None]
+        wanted_second[: n - 1, :2] = self.movable[1:, None]
+        wanted_first[n - 1:] = self.movable[1:-1, None]
+        d_all, g_first, g_second = self.metric.distance_gradients(
+            pairs_a, pairs_b, wanted_first, wanted_second
+        )
         d_adj, d_bary = d_all[: n - 1], d_all[n - 1:]
         g_fwd = g_first[: n - 1]  # ∂d(p_i, p_{i+1})/∂p_i
         g_bwd = g_second[: n - 1]  # ∂d(p_i, p_{i+1})/∂p_{i+1}

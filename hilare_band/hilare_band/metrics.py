@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Optional, Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import FloatArray
 from hilare.models.robot import RobotProfile
@@ -44,6 +44,8 @@ from hilare_band.obstacles import (
     point_segment_distances,
 )
 from hilare_band.pieces import PathPiece, PieceKind, merge_pieces
+
+BoolArray = NDArray[np.bool_]
 
 FD_STEP = 1e-7
 """Relative step of the finite-difference gradients (times the metric's length scale)."""
@@ -71,9 +73,14 @@ class BubbleMetric(Protocol):
         """(N,) distance of each pair."""
 
     def distance_gradients(
-        self, p: ArrayLike, q: ArrayLike
+        self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(N,) distances, (N, 3) ∂d/∂p and (N, 3) ∂d/∂q."""
+        """(N,) distances, (N, 3) ∂d/∂p and (N, 3) ∂d/∂q.
+
+        ``wanted_p``/``wanted_q``: (N, 3) masks of the partial derivatives the caller uses
+        (default: all); a metric may skip the others, which then come back NaN.
+        """
 
     def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
         """(N, 3) configurations at ``fraction`` of the length of the path [p, q]."""
@@ -104,6 +111,40 @@ def _fd_gradients(
     dist = values[0]
     grads = (values[1:] - dist[None, :]) / np.concatenate([step, step])[:, None]
     return dist.copy(), grads[:3].T.copy(), grads[3:].T.copy()
+
+
+def _fd_gradients_wanted(
+    p: FloatArray, q: FloatArray, step: FloatArray, distance_of: _DistanceFn,
+    wanted_p: Optional[BoolArray], wanted_q: Optional[BoolArray],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_fd_gradients` on the wanted (pair, axis) entries only, NaN elsewhere.
+
+    The distance is computed pair by pair, so each wanted difference is what the full batch
+    gives, bit for bit.
+    """
+    n = p.shape[0]
+    masks = [np.broadcast_to(True if w is None else np.asarray(w, dtype=bool), (n, 3))
+             for w in (wanted_p, wanted_q)]
+    ps, qs = [p], [q]
+    blocks: list[tuple[int, int, NDArray[np.intp]]] = []  # (side, axis, pairs)
+    for side in (0, 1):
+        for k in range(3):
+            rows = np.flatnonzero(masks[side][:, k])
+            if rows.size == 0:
+                continue
+            moved = (p if side == 0 else q)[rows]
+            moved[:, k] += step[k]
+            ps.append(moved if side == 0 else p[rows])
+            qs.append(q[rows] if side == 0 else moved)
+            blocks.append((side, k, rows))
+    values = distance_of(np.concatenate(ps), np.concatenate(qs))
+    dist = values[:n].copy()
+    grads = (np.full((n, 3), np.nan), np.full((n, 3), np.nan))
+    start = n
+    for side, k, rows in blocks:
+        grads[side][rows, k] = (values[start:start + rows.size] - dist[rows]) / step[k]
+        start += rows.size
+    return dist, grads[0], grads[1]
 
 
 def _pairs(p: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -263,9 +304,12 @@ class DiffDriveMetric:
         return self._cost(pa, qa)
 
     def distance_gradients(
-        self, p: ArrayLike, q: ArrayLike
+        self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Distances and their forward-difference gradients on both ends."""
+        """Distances and their forward-difference gradients on both ends, all of them: the
+        cost is a few array operations, cheaper to difference in full than to gather the
+        ``wanted_*`` partials."""
         pa, qa = _pairs(p, q)
         step = np.array([1.0, 1.0, 1.0 / self.angular_scale]) * FD_STEP * max(
             1.0, self.angular_scale
@@ -370,30 +414,20 @@ class ReedsSheppMetric:
         return reeds_shepp.distance(pa, qa, self.turning_radius)
 
     def distance_gradients(
-        self, p: ArrayLike, q: ArrayLike
+        self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``d_cc`` and its forward-difference gradients on both ends, in one batch."""
+        """``d_cc`` and its forward-difference gradients on both ends, in one batch; with
+        masks, the wanted partials only (NaN elsewhere): each difference is a whole
+        44-candidate solve, the band needs about 9 of the 14 per bubble."""
         pa, qa = _pairs(p, q)
-        n = pa.shape[0]
         step = np.array([1.0, 1.0, 1.0 / self.turning_radius]) * FD_STEP * self.turning_radius
-        ps = [pa]
-        qs = [qa]
-        for k in range(3):
-            dp = pa.copy()
-            dp[:, k] += step[k]
-            ps.append(dp)
-            qs.append(qa)
-        for k in range(3):
-            dq = qa.copy()
-            dq[:, k] += step[k]
-            ps.append(pa)
-            qs.append(dq)
-        values = reeds_shepp.distance(
-            np.concatenate(ps), np.concatenate(qs), self.turning_radius
-        ).reshape(7, n)
-        d = values[0]
-        diffs = (values[1:] - d[None, :]) / np.concatenate([step, step])[:, None]
-        return d, diffs[:3].T.copy(), diffs[3:].T.copy()
+        if wanted_p is None and wanted_q is None:
+            return _fd_gradients(pa, qa, step, self._distance)
+        return _fd_gradients_wanted(pa, qa, step, self._distance, wanted_p, wanted_q)
+
+    def _distance(self, p: FloatArray, q: FloatArray) -> FloatArray:
+        return reeds_shepp.distance(p, q, self.turning_radius)
 
     def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
         """``p_[p,q](s)`` at the given fractions of the shortest path's length."""

@@ -68,25 +68,47 @@ BoolArray = NDArray[np.bool_]
 
 def _mod2pi(x: FloatArray) -> FloatArray:
     """Angle in [-π, π] (the value of the Reeds–Shepp formulas' mod2pi up to the tie at ±π)."""
-    return np.asarray(x - TWO_PI * np.round(x / TWO_PI), dtype=np.float64)
+    # rint is what round(decimals=0) runs, without its Python wrapper (18 calls per batch)
+    return np.asarray(x - TWO_PI * np.rint(x / TWO_PI), dtype=np.float64)
 
 
 # -- the base formulas of [Reeds 90], for R = 1, each for a whole array -----------------------
-# Each returns (valid, t, u, v): the signed lengths of the word's free pieces.
+# Each returns (valid, t, u, v): the signed lengths of the word's free pieces. They see the
+# goal (x, y, φ) from the centre of a turning circle at the goal, through values shared by
+# several formulas and computed once per batch (:class:`_GoalFromCircles`).
 
 Formula = tuple[BoolArray, FloatArray, FloatArray, FloatArray]
 
 
-def _lp_sp_lp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.1
-    xi, eta = x - np.sin(phi), y - 1.0 + np.cos(phi)
-    u = np.hypot(xi, eta)
-    t = np.arctan2(eta, xi)
+class _GoalFromCircles:
+    """What the base formulas share, for the stacked inputs of :func:`_candidates`.
+
+    ``xi_minus, eta_minus`` = (x − sin φ, y − 1 + cos φ) with their norm and bearing (8.1,
+    8.3, 8.9); ``xi_plus, eta_plus`` = (x + sin φ, y − 1 − cos φ) (8.2, 8.7, 8.8, 8.10, 8.11),
+    with the norm of the first ``forward`` entries (8.7 and 8.11 see forward inputs only).
+    The same operations as each formula did on its own, so the same rounding.
+    """
+
+    def __init__(self, x: FloatArray, y: FloatArray, phi: FloatArray, forward: int) -> None:
+        sin_p, cos_p = np.sin(phi), np.cos(phi)
+        self.phi = phi
+        self.xi_minus = x - sin_p
+        self.eta_minus = y - 1.0 + cos_p
+        self.norm_minus = np.hypot(self.xi_minus, self.eta_minus)
+        self.bearing_minus = np.arctan2(self.eta_minus, self.xi_minus)
+        self.xi_plus = x + sin_p
+        self.eta_plus = y - 1.0 - cos_p
+        self.norm_plus_forward = np.hypot(self.xi_plus[:forward], self.eta_plus[:forward])
+
+
+def _lp_sp_lp(phi: FloatArray, norm: FloatArray, bearing: FloatArray) -> Formula:  # 8.1
+    u = norm
+    t = bearing
     v = _mod2pi(phi - t)
     return (t >= -_ZERO) & (v >= -_ZERO), t, u, v
 
 
-def _lp_sp_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.2
-    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+def _lp_sp_rp(phi: FloatArray, xi: FloatArray, eta: FloatArray) -> Formula:  # 8.2
     u1 = xi * xi + eta * eta
     ok = u1 >= 4.0
     u = np.sqrt(np.maximum(u1 - 4.0, 0.0))
@@ -95,12 +117,11 @@ def _lp_sp_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.2
     return ok & (t >= -_ZERO) & (v >= -_ZERO), t, u, v
 
 
-def _lp_rm_l(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.3 / 8.4
-    xi, eta = x - np.sin(phi), y - 1.0 + np.cos(phi)
-    u1 = np.hypot(xi, eta)
+def _lp_rm_l(phi: FloatArray, norm: FloatArray, bearing: FloatArray) -> Formula:  # 8.3 / 8.4
+    u1 = norm
     ok = u1 <= 4.0
     u = -2.0 * np.arcsin(np.clip(0.25 * u1, -1.0, 1.0))
-    t = _mod2pi(np.arctan2(eta, xi) + 0.5 * u + PI)
+    t = _mod2pi(bearing + 0.5 * u + PI)
     v = _mod2pi(phi - t + u)
     return ok & (t >= -_ZERO) & (u <= _ZERO), t, u, v
 
@@ -109,25 +130,26 @@ def _tau_omega(
     u: FloatArray, v: FloatArray, xi: FloatArray, eta: FloatArray, phi: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     delta = _mod2pi(u - v)
+    cos_u, cos_delta = np.cos(u), np.cos(delta)
     a = np.sin(u) - np.sin(delta)
-    b = np.cos(u) - np.cos(delta) - 1.0
+    b = cos_u - cos_delta - 1.0
     t1 = np.arctan2(eta * a - xi * b, xi * a + eta * b)
-    t2 = 2.0 * (np.cos(delta) - np.cos(v) - np.cos(u)) + 3.0
+    t2 = 2.0 * (cos_delta - np.cos(v) - cos_u) + 3.0
     tau = np.where(t2 < 0.0, _mod2pi(t1 + PI), _mod2pi(t1))
     return tau, _mod2pi(tau - u + v - phi)
 
 
-def _lp_rup_lum_rm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.7
-    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
-    rho = 0.25 * (2.0 + np.hypot(xi, eta))
+def _lp_rup_lum_rm(
+    phi: FloatArray, xi: FloatArray, eta: FloatArray, norm: FloatArray
+) -> Formula:  # 8.7
+    rho = 0.25 * (2.0 + norm)
     ok = rho <= 1.0
     u = np.arccos(np.clip(rho, -1.0, 1.0))
     t, v = _tau_omega(u, -u, xi, eta, phi)
     return ok & (t >= -_ZERO) & (v <= _ZERO), t, u, v
 
 
-def _lp_rum_lum_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.8
-    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+def _lp_rum_lum_rp(phi: FloatArray, xi: FloatArray, eta: FloatArray) -> Formula:  # 8.8
     rho = (20.0 - xi * xi - eta * eta) / 16.0
     u = -np.arccos(np.clip(rho, -1.0, 1.0))
     ok = (rho >= 0.0) & (rho <= 1.0) & (u >= -HALF_PI)
@@ -135,19 +157,17 @@ def _lp_rum_lum_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  #
     return ok & (t >= -_ZERO) & (v >= -_ZERO), t, u, v
 
 
-def _lp_rm_sm_lm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.9
-    xi, eta = x - np.sin(phi), y - 1.0 + np.cos(phi)
-    rho = np.hypot(xi, eta)
+def _lp_rm_sm_lm(phi: FloatArray, norm: FloatArray, bearing: FloatArray) -> Formula:  # 8.9
+    rho = norm
     ok = rho >= 2.0
     r = np.sqrt(np.maximum(rho * rho - 4.0, 0.0))
     u = 2.0 - r
-    t = _mod2pi(np.arctan2(eta, xi) + np.arctan2(r, -2.0))
+    t = _mod2pi(bearing + np.arctan2(r, -2.0))
     v = _mod2pi(phi - HALF_PI - t)
     return ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t, u, v
 
 
-def _lp_rm_sm_rm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.10
-    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
+def _lp_rm_sm_rm(phi: FloatArray, xi: FloatArray, eta: FloatArray) -> Formula:  # 8.10
     rho = np.hypot(-eta, xi)
     ok = rho >= 2.0
     t = np.arctan2(xi, -eta)
@@ -156,9 +176,10 @@ def _lp_rm_sm_rm(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8
     return ok & (t >= -_ZERO) & (u <= _ZERO) & (v <= _ZERO), t, u, v
 
 
-def _lp_rm_s_lm_rp(x: FloatArray, y: FloatArray, phi: FloatArray) -> Formula:  # 8.11
-    xi, eta = x + np.sin(phi), y - 1.0 - np.cos(phi)
-    rho = np.hypot(xi, eta)
+def _lp_rm_s_lm_rp(
+    phi: FloatArray, xi: FloatArray, eta: FloatArray, norm: FloatArray
+) -> Formula:  # 8.11
+    rho = norm
     u = 4.0 - np.sqrt(np.maximum(rho * rho - 4.0, 0.0))
     ok = (rho >= 2.0) & (u <= _ZERO)
     t = _mod2pi(np.arctan2((4.0 - u) * xi - 2.0 * eta, -2.0 * xi + (u - 4.0) * eta))
@@ -227,26 +248,32 @@ def _candidates(
             for k in range(5):
                 slots[k].append(pieces[k] if k < len(pieces) else zero)
 
+    goal = _GoalFromCircles(x8, y8, p8, 4 * n)
+    fwd = slice(0, 4 * n)  # the forward transforms: x4, y4, p4
+    minus4 = (p4, goal.norm_minus[fwd], goal.bearing_minus[fwd])
+    plus4 = (p4, goal.xi_plus[fwd], goal.eta_plus[fwd])
+    minus8 = (p8, goal.norm_minus, goal.bearing_minus)
+    plus8 = (p8, goal.xi_plus, goal.eta_plus)
     # CSC (8.1, 8.2)
-    for formula, base in ((_lp_sp_lp, 14), (_lp_sp_rp, 12)):
-        ok, t, u, v = rows(formula(x4, y4, p4), 4)
+    for (ok, t, u, v), base in ((rows(_lp_sp_lp(*minus4), 4), 14),
+                                (rows(_lp_sp_rp(*plus4), 4), 12)):
         add(ok, np.abs(t) + np.abs(u) + np.abs(v), base + refl,
             (flip * t, flip * u, flip * v))
     # CCC (8.3, 8.4), forward then backward
-    ok, t, u, v = rows(_lp_rm_l(x8, y8, p8), 8)
+    ok, t, u, v = rows(_lp_rm_l(*minus8), 8)
     total = np.abs(t) + np.abs(u) + np.abs(v)
     add(ok[:4], total[:4], refl, (flip * t[:4], flip * u[:4], flip * v[:4]))
     add(ok[4:], total[4:], refl, (flip * v[4:], flip * u[4:], flip * t[4:]))
     # CCCC (8.7, 8.8)
-    ok, t, u, v = rows(_lp_rup_lum_rm(x4, y4, p4), 4)
+    ok, t, u, v = rows(_lp_rup_lum_rm(*plus4, goal.norm_plus_forward), 4)
     add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl,
         (flip * t, flip * u, -flip * u, flip * v))
-    ok, t, u, v = rows(_lp_rum_lum_rp(x4, y4, p4), 4)
+    ok, t, u, v = rows(_lp_rum_lum_rp(*plus4), 4)
     add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl,
         (flip * t, flip * u, flip * u, flip * v))
     # CCSC (8.9, 8.10) with a fixed quarter turn, forward then backward
-    lsl = rows(_lp_rm_sm_lm(x8, y8, p8), 8)
-    lsr = rows(_lp_rm_sm_rm(x8, y8, p8), 8)
+    lsl = rows(_lp_rm_sm_lm(*minus8), 8)
+    lsr = rows(_lp_rm_sm_rm(*plus8), 8)
     for result, base in ((lsl, 4), (lsr, 8)):
         ok, t, u, v = result[0][:4], result[1][:4], result[2][:4], result[3][:4]
         add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
@@ -256,7 +283,7 @@ def _candidates(
         add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
             (flip * v, flip * u, -quarter, flip * t))
     # CCSCC (8.11) with two fixed quarter turns
-    ok, t, u, v = rows(_lp_rm_s_lm_rp(x4, y4, p4), 4)
+    ok, t, u, v = rows(_lp_rm_s_lm_rp(*plus4, goal.norm_plus_forward), 4)
     add(ok, np.abs(t) + np.abs(u) + np.abs(v) + PI, 16 + refl,
         (flip * t, -quarter, flip * u, -quarter, flip * v))
     all_lengths = np.concatenate(lengths, axis=0)
@@ -452,12 +479,44 @@ def point_distance(configs: ArrayLike, points: ArrayLike, radius: float) -> Poin
     return PointDistance(length, domain, grad_point, grad_config)
 
 
+def _dcp_length_first_quadrant(x: FloatArray, y: FloatArray, radius: float) -> FloatArray:
+    """The length of :func:`_dcp_first_quadrant` alone, each domain's closed form evaluated
+    only where it applies (the same operations on the same values, so the same rounding)."""
+    r = radius
+    # j3 decides first: outside C_L with the tangent's v ∈ [0, π/2]
+    rho2 = x * x + (y - r) ** 2
+    d3 = np.sqrt(np.maximum(rho2 - r * r, 0.0))
+    v3 = np.arctan2(y - r, x) + np.arctan2(r, d3)
+    in_j3 = (rho2 >= r * r) & (v3 >= -1e-12) & (v3 <= HALF_PI + 1e-12)
+    length = r * v3 + d3
+    rest = ~in_j3
+    if not rest.any():
+        return np.asarray(length, np.float64)
+    xr, yr = x[rest], y[rest]
+    s2 = xr * xr + (yr + r) ** 2
+    bearing = np.arctan2(yr + r, xr)
+    in_c5 = s2 <= 5.0 * r * r
+    out = np.empty_like(xr)
+    # j2: two arcs, inside C_5
+    s2_in = s2[in_c5]
+    cos_v2 = np.clip((5.0 * r * r - s2_in) / (4.0 * r * r), -1.0, 1.0)
+    v2 = np.arccos(cos_v2)
+    u2 = bearing[in_c5] - np.arctan2(2.0 * r - r * cos_v2, r * np.sin(v2))
+    out[in_c5] = r * (u2 + v2)
+    # j1: back-up arc, quarter turn, straight
+    outer = ~in_c5
+    d1 = np.sqrt(np.maximum(s2[outer] - r * r, 0.0)) - 2.0 * r
+    u1 = bearing[outer] - np.arctan2(2.0 * r + d1, r)
+    out[outer] = r * u1 + r * HALF_PI + d1
+    length[rest] = out
+    return np.asarray(length, np.float64)
+
+
 def point_distance_length(
     px: FloatArray, py: FloatArray, radius: float
 ) -> FloatArray:
     """``d_cp`` for points already in the robot frame (any shape); the length only."""
-    length, _, _, _ = _dcp_first_quadrant(np.abs(px), np.abs(py), radius)
-    return length
+    return _dcp_length_first_quadrant(np.abs(px), np.abs(py), radius)
 
 
 # -- configuration to segment -----------------------------------------------------------------
@@ -473,6 +532,24 @@ def _line_circle(
     w = a - centre
     b = np.sum(w * e, axis=-1)
     c = np.sum(w * w, axis=-1) - r * r
+    disc = b * b - ee * c
+    ok = (disc >= 0.0) & (ee > 0.0)
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    safe = np.where(ee > 0.0, ee, 1.0)
+    lam1 = np.where(ok, (-b - root) / safe, np.nan)
+    lam2 = np.where(ok, (-b + root) / safe, np.nan)
+    return lam1, lam2
+
+
+def _line_circle_xy(
+    ax: FloatArray, ay: FloatArray, ex: FloatArray, ey: FloatArray,
+    centre_x: float, centre_y: float, r: float,
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_line_circle` with x and y in separate arrays of any shape (same arithmetic)."""
+    ee = ex * ex + ey * ey
+    wx, wy = ax - centre_x, ay - centre_y
+    b = wx * ex + wy * ey
+    c = (wx * wx + wy * wy) - r * r
     disc = b * b - ee * c
     ok = (disc >= 0.0) & (ee > 0.0)
     root = np.sqrt(np.where(ok, disc, 0.0))
@@ -538,63 +615,78 @@ def segment_gradient(
     return grad
 
 
+_QUADRANT_FLIPS_X = np.repeat(np.array([1.0, 1.0, -1.0, -1.0]), 2)
+_QUADRANT_FLIPS_Y = np.repeat(np.array([1.0, -1.0, 1.0, -1.0]), 2)
+_NORMAL_SIGNS = np.tile(np.array([1.0, -1.0]), 4)
+"""The eight (quadrant fold, normal side) cases of :func:`segment_candidates`, quadrant-major:
+(+, +), (+, −), (−, +), (−, −) folds, each with the normal ν and −ν."""
+
+_CANDIDATES_PER_QUADRANT = 10
+_CANDIDATE_COUNT_SEGMENT = 4 + 4 * _CANDIDATES_PER_QUADRANT + len(_SAFEGUARD_SAMPLES)
+
+
 def segment_candidates(a: FloatArray, b: FloatArray, radius: float) -> FloatArray:
     """Parameters λ (K, C) on the segments a→b (robot frame, (K, 2)) where d_cp may be least.
 
-    NaN marks a candidate that does not exist. See the module docstring for the list.
+    NaN marks a candidate that does not exist. See the module docstring for the list. Per
+    quadrant fold: the two C_L crossings, then for ν and −ν the j3 foot, the j1 foot and the
+    two j2 crossings. The eight (fold, side) cases go through one (K, 8) batch; x and y are
+    kept in separate arrays (each entry gets the arithmetic of a per-case loop, so the same
+    rounding).
     """
     r = radius
-    e = b - a
-    ee = np.sum(e * e, axis=-1)
+    k = a.shape[0]
+    ax, ay = a[:, 0], a[:, 1]
+    ex, ey = b[:, 0] - ax, b[:, 1] - ay
+    ee = ex * ex + ey * ey
     nonzero = ee > 1e-24
     safe_ee = np.where(nonzero, ee, 1.0)
     norm = np.sqrt(safe_ee)
-    lams: list[FloatArray] = [np.zeros(a.shape[0]), np.ones(a.shape[0])]
+    out = np.empty((k, _CANDIDATE_COUNT_SEGMENT))
+    out[:, 0] = 0.0
+    out[:, 1] = 1.0
     # axis crossings (kinks of the folding |X|, |Y|)
-    for k in (0, 1):
-        ek = e[:, k]
+    for col, (ak, ek) in ((2, (ax, ex)), (3, (ay, ey))):
         ok = np.abs(ek) > 1e-15
-        lams.append(np.where(ok, -a[:, k] / np.where(ok, ek, 1.0), np.nan))
-    for sx in (1.0, -1.0):
-        for sy in (1.0, -1.0):
-            flip = np.array([sx, sy])
-            af = a * flip
-            ef = e * flip
-            nrm = np.stack([-ef[:, 1], ef[:, 0]], axis=-1) / norm[:, None]
-            # C_L crossings: the j2/j3 boundary, where d_cp has a kink
-            for lam in _line_circle(af, ef, np.array([0.0, r]), r):
-                lams.append(lam)
-            for sign in (1.0, -1.0):
-                nu = sign * nrm
-                # j3: final straight piece along ν, tangent point T(v) on C_L
-                v = np.arctan2(nu[:, 1], nu[:, 0])
-                tangent = np.stack([r * np.sin(v), r * (1.0 - np.cos(v))], axis=-1)
-                d = np.sum(nu * (af - tangent), axis=-1)
-                foot = tangent + d[:, None] * nu
-                lams.append(np.sum((foot - af) * ef, axis=-1) / safe_ee)
-                # j1: final straight piece along ν = (−sin u, cos u), starting at Q(u)
-                u = np.arctan2(-nu[:, 0], nu[:, 1])
-                q = np.stack(
-                    [r * np.cos(u) - 2.0 * r * np.sin(u), r * np.sin(u) + 2.0 * r * np.cos(u) - r],
-                    axis=-1,
-                )
-                d = np.sum(nu * (af - q), axis=-1)
-                foot = q + d[:, None] * nu
-                lams.append(np.sum((foot - af) * ef, axis=-1) / safe_ee)
-                # j2: gradient along the line of centres (−sin u, cos u) = ν; the point is on
-                # the second turning circle, centre C2(u) = (−2R sin u, 2R cos u − R)
-                centre2 = np.stack([-2.0 * r * np.sin(u), 2.0 * r * np.cos(u) - r], axis=-1)
-                ww = af - centre2
-                bb = np.sum(ww * ef, axis=-1)
-                cc = np.sum(ww * ww, axis=-1) - r * r
-                disc = bb * bb - ee * cc
-                ok = disc >= 0.0
-                root = np.sqrt(np.where(ok, disc, 0.0))
-                lams.append(np.where(ok, (-bb - root) / safe_ee, np.nan))
-                lams.append(np.where(ok, (-bb + root) / safe_ee, np.nan))
-    for lam in _SAFEGUARD_SAMPLES:
-        lams.append(np.full(a.shape[0], lam))
-    out = np.stack(lams, axis=-1)
+        out[:, col] = np.where(ok, -ak / np.where(ok, ek, 1.0), np.nan)
+    # the segment folded into each quadrant, (K, 8) with each fold twice (ν and −ν)
+    afx, afy = ax[:, None] * _QUADRANT_FLIPS_X, ay[:, None] * _QUADRANT_FLIPS_Y
+    efx, efy = ex[:, None] * _QUADRANT_FLIPS_X, ey[:, None] * _QUADRANT_FLIPS_Y
+    ee8, safe8 = ee[:, None], safe_ee[:, None]
+    block = np.empty((k, 4, _CANDIDATES_PER_QUADRANT))
+    # C_L crossings: the j2/j3 boundary, where d_cp has a kink (one per fold)
+    cl1, cl2 = _line_circle_xy(afx[:, ::2], afy[:, ::2], efx[:, ::2], efy[:, ::2], 0.0, r, r)
+    block[:, :, 0] = cl1
+    block[:, :, 1] = cl2
+    nux = _NORMAL_SIGNS * (-efy / norm[:, None])
+    nuy = _NORMAL_SIGNS * (efx / norm[:, None])
+    per_side = np.empty((k, 8, 4))
+    # j3: final straight piece along ν, tangent point T(v) on C_L
+    v = np.arctan2(nuy, nux)
+    tx, ty = r * np.sin(v), r * (1.0 - np.cos(v))
+    d = nux * (afx - tx) + nuy * (afy - ty)
+    per_side[:, :, 0] = ((tx + d * nux - afx) * efx + (ty + d * nuy - afy) * efy) / safe8
+    # j1: final straight piece along ν = (−sin u, cos u), starting at Q(u)
+    u = np.arctan2(-nux, nuy)
+    cos_u, sin_u = np.cos(u), np.sin(u)
+    qx = r * cos_u - 2.0 * r * sin_u
+    qy = r * sin_u + 2.0 * r * cos_u - r
+    d = nux * (afx - qx) + nuy * (afy - qy)
+    per_side[:, :, 1] = ((qx + d * nux - afx) * efx + (qy + d * nuy - afy) * efy) / safe8
+    # j2: gradient along the line of centres (−sin u, cos u) = ν; the point is on the second
+    # turning circle, centre C2(u) = (−2R sin u, 2R cos u − R)
+    wx = afx - -2.0 * r * sin_u
+    wy = afy - (2.0 * r * cos_u - r)
+    bb = wx * efx + wy * efy
+    cc = (wx * wx + wy * wy) - r * r
+    disc = bb * bb - ee8 * cc
+    ok = disc >= 0.0
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    per_side[:, :, 2] = np.where(ok, (-bb - root) / safe8, np.nan)
+    per_side[:, :, 3] = np.where(ok, (-bb + root) / safe8, np.nan)
+    block[:, :, 2:] = per_side.reshape(k, 4, 8)
+    out[:, 4:4 + 4 * _CANDIDATES_PER_QUADRANT] = block.reshape(k, -1)
+    out[:, 4 + 4 * _CANDIDATES_PER_QUADRANT:] = _SAFEGUARD_SAMPLES
     out = np.where((out >= 0.0) & (out <= 1.0), out, np.nan)
     # a degenerate segment is a point: its first end is the only candidate
     out[~nonzero, 1:] = np.nan
@@ -651,11 +743,15 @@ def segment_distance_detailed(
     a = to_robot(s)
     b = to_robot(t)
     lam = segment_candidates(a, b, radius)  # (K, C)
-    lam_safe = np.where(np.isnan(lam), 0.0, lam)
-    px = a[:, 0:1] + lam_safe * (b[:, 0:1] - a[:, 0:1])
-    py = a[:, 1:2] + lam_safe * (b[:, 1:2] - a[:, 1:2])
-    lengths = point_distance_length(px, py, radius)
-    lengths = np.where(np.isnan(lam), np.inf, lengths)
+    exists = ~np.isnan(lam)
+    lam_safe = np.where(exists, lam, 0.0)
+    # d_cp only at the candidates that exist (most do not: off the segment)
+    rows_c, cols_c = np.nonzero(exists)
+    lam_c = lam[rows_c, cols_c]
+    px = a[rows_c, 0] + lam_c * (b[rows_c, 0] - a[rows_c, 0])
+    py = a[rows_c, 1] + lam_c * (b[rows_c, 1] - a[rows_c, 1])
+    lengths = np.full(lam.shape, np.inf)
+    lengths[rows_c, cols_c] = point_distance_length(px, py, radius)
     best = np.argmin(lengths, axis=1)
     rows = np.arange(k)
     lam_best = lam_safe[rows, best]
