@@ -22,7 +22,9 @@ BASE_SCENARIOS = ROOT / "src" / "hilare" / "scenarios"
 
 IN_MAKE_TEST = {"avoid_t1_u_trap", "avoid_t2_thin_wall_rotational", "avoid_t4_corridor_rotational"}
 """The others run with ``make scenarios`` (``pytest -m scenario``), to keep ``make test``
-short; with the stepped simulator each takes 3-7 s of wall time (P1/P2 about 14 s)."""
+short; with the stepped simulator each takes 3-7 s of wall time (P1/P2 about 14 s). The
+P1-without-look-ahead, P2, P3 and P4/P5 ``pilo_*`` runs are ``scenario`` tests too (explicit
+test functions below, 10-50 s of wall time each on a loaded 2-core machine)."""
 
 
 KNOWN_FAILURES = {
@@ -83,6 +85,53 @@ def test_pilo_polyline_with_avoidance_past_two_unknown_boxes() -> None:
     # within 0.15 m of (13, 3); the robot gets there ~25 s after the last set-point (l_m
     # buffering plus two detours), which Pilo waits for while the robot moves
     result = run_scenario(load_scenario(AVOID_SCENARIOS / "pilo_p1_path_avoidance.yaml"))
+    assert result.passed, result.report()
+
+
+def _pilo_scenario_param(name: str) -> Any:
+    marks = [pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[name])] \
+        if name in KNOWN_FAILURES else []
+    return pytest.param(name, marks=marks)
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+def test_pilo_p1_without_look_ahead_the_box_is_a_deadlock() -> None:
+    # P1 with l_i = 0 (digest §5): LOCAL_MINIMUM in front of the first box, no collision
+    result = run_scenario(load_scenario(AVOID_SCENARIOS / "pilo_p1_no_look_ahead.yaml"))
+    assert result.passed, result.report()
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+def test_pilo_p2_avoidance_beside_the_third_leg_of_a_trajectory_with_arcs() -> None:
+    # P2 (digest §5): OK (no MAX_DRIFT: drift <= delta_m), no collision, clearance >= d_nc,
+    # axle within 0.15 m of (13, 3)
+    result = run_scenario(load_scenario(AVOID_SCENARIOS / "pilo_p2_third_leg_box.yaml"))
+    assert result.passed, result.report()
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("name", [
+    _pilo_scenario_param(name)
+    for name in ("pilo_p3_docking_adapted", "pilo_p3_docking_uniform")])
+def test_pilo_p3_docking_at_a_known_wall(name: str) -> None:
+    # P3 (digest §5): matched, the robot docks (OK, within 0.15 m of the end); with the
+    # unknown-obstacle d0i everywhere it cannot get close (LOCAL_MINIMUM)
+    result = run_scenario(load_scenario(AVOID_SCENARIOS / f"{name}.yaml"))
+    assert result.passed, result.report()
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("name", [
+    _pilo_scenario_param(f"pilo_{trip}_{variant}")
+    for trip in ("p4_salle_leave", "p5_salle_enter") for variant in "abc"])
+def test_pilo_p4_p5_through_the_door_of_the_salle(name: str) -> None:
+    # P4/P5 (digest §5): (a) walls matched: OK; (b) nothing matched: LOCAL_MINIMUM at the
+    # door; (c) the model's far corridor wall shifted, unmatched: OK; never a collision
+    result = run_scenario(load_scenario(AVOID_SCENARIOS / f"{name}.yaml"))
     assert result.passed, result.report()
 
 
