@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 from hilare.models.geometry import FloatArray
 from hilare_band.dynamics import damped_step, step_bounds
 from hilare_band.elastic_band import InfeasibleBandError, validate_path
-from hilare_band.metrics import BubbleMetric
+from hilare_band.metrics import BubbleMetric, MetricPaths
 from hilare_band.obstacles import ObstacleSet
 from hilare_band.pieces import PathPiece, configurations_along, merge_pieces, sample_path
 
@@ -270,6 +270,7 @@ class BubbleBand:
         self.loops: tuple[tuple[int, int], ...] = ()
         self._history: list[tuple[float, int]] = []
         self._adjacent: Optional[FloatArray] = None
+        self._skip_paths: Optional[MetricPaths] = None
         self._set_prepared(obstacles)
         self._refresh_radii()
 
@@ -514,7 +515,14 @@ class BubbleBand:
         mid_margin = 0.5 * (p.connection_margin + p.overlap_margin)
         # barycentre of (6.3) on the path of the neighbours
         frac = r[:-2] / np.maximum(r[:-2] + r[2:], 1e-12)
-        bary = self.metric.interpolate(c[:-2], c[2:], frac)
+        skip = self._skip_paths
+        if (skip is not None and np.array_equal(skip.start, c[:-2])
+                and np.array_equal(skip.goal, c[2:])):
+            # the paths [p_{i−1}, p_{i+1}] of these very centres, solved by the last update's
+            # safety check: interpolate along them without solving again
+            bary = self.metric.interpolate_paths(skip, frac)
+        else:
+            bary = self.metric.interpolate(c[:-2], c[2:], frac)
         pairs_a = np.concatenate([c[:-1], c[1:-1]])
         pairs_b = np.concatenate([c[1:], bary])
         # only the partials the forces use: the connection terms act along the band (x, y of
@@ -611,11 +619,14 @@ class BubbleBand:
                 new_r[refuse] = old_r[refuse]
                 new_g[refuse] = old_g[refuse]
                 velocities[refuse] = 0.0
-            # ... and moves that disconnect a pair connected before
-            both = self.metric.distance(
+            # ... and moves that disconnect a pair connected before; the paths are kept: the
+            # next update's barycentres lie on the skip pairs' ones
+            paths = self.metric.shortest_paths(
                 np.concatenate([new_c[:-1], new_c[:-2]]), np.concatenate([new_c[1:], new_c[2:]])
             )
+            both = paths.length
             d_adj, d_skip = both[: n - 1], both[n - 1:]
+            self._skip_paths = paths.take(slice(n - 1, None))
             broken = connected_before & (d_adj > new_r[:-1] + new_r[1:] + 1e-9)
             ends = np.zeros(n, dtype=bool)
             ends[:-1] |= broken

@@ -55,6 +55,28 @@ NEAREST_FOR_BOUND = 4
 d_cs that screens the others (the exact search then runs on the survivors only)."""
 
 
+@dataclass(frozen=True)
+class MetricPaths:
+    """Shortest paths of N configuration pairs in a metric, kept for later interpolation.
+
+    Attributes:
+        start, goal: (N, 3) the pairs.
+        length: (N,) their distances [m] (what :meth:`BubbleMetric.distance` gives).
+        solved: the Reeds–Shepp words and pieces (None for the diff-drive metric, whose
+            interpolation is a few array operations from the pairs).
+    """
+
+    start: FloatArray
+    goal: FloatArray
+    length: FloatArray
+    solved: Optional[reeds_shepp.ReedsSheppPaths] = None
+
+    def take(self, rows: slice) -> MetricPaths:
+        """The paths of the pairs ``rows``."""
+        return MetricPaths(self.start[rows], self.goal[rows], self.length[rows],
+                           None if self.solved is None else self.solved.take(rows))
+
+
 class BubbleMetric(Protocol):
     """What the bubble band needs from a metric."""
 
@@ -84,6 +106,12 @@ class BubbleMetric(Protocol):
 
     def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
         """(N, 3) configurations at ``fraction`` of the length of the path [p, q]."""
+
+    def shortest_paths(self, p: ArrayLike, q: ArrayLike) -> MetricPaths:
+        """The paths [p, q] with their lengths, for :meth:`interpolate_paths` later."""
+
+    def interpolate_paths(self, paths: MetricPaths, fraction: ArrayLike) -> FloatArray:
+        """:meth:`interpolate` on paths already solved (the same configurations)."""
 
     def pieces(self, p: ArrayLike, q: ArrayLike) -> list[PathPiece]:
         """Elementary pieces of the path from p to q (one pair)."""
@@ -344,6 +372,15 @@ class DiffDriveMetric:
         out[:, 2] = _wrap(th)
         return out
 
+    def shortest_paths(self, p: ArrayLike, q: ArrayLike) -> MetricPaths:
+        """The pairs and their distances (interpolation recomputes the rest)."""
+        pa, qa = _pairs(p, q)
+        return MetricPaths(pa, qa, self._cost(pa, qa))
+
+    def interpolate_paths(self, paths: MetricPaths, fraction: ArrayLike) -> FloatArray:
+        """:meth:`interpolate` on the stored pairs."""
+        return self.interpolate(paths.start, paths.goal, fraction)
+
     def pieces(self, p: ArrayLike, q: ArrayLike) -> list[PathPiece]:
         """Turn on the spot, straight line (forward or backward), turn on the spot."""
         pa, qa = _pairs(p, q)
@@ -435,6 +472,18 @@ class ReedsSheppMetric:
         paths = reeds_shepp.shortest_paths(pa, qa, self.turning_radius)
         return reeds_shepp.interpolate(pa, paths, fraction)
 
+    def shortest_paths(self, p: ArrayLike, q: ArrayLike) -> MetricPaths:
+        """The shortest Reeds–Shepp paths, their words and pieces solved once."""
+        pa, qa = _pairs(p, q)
+        solved = reeds_shepp.shortest_paths(pa, qa, self.turning_radius)
+        return MetricPaths(pa, qa, solved.length, solved)
+
+    def interpolate_paths(self, paths: MetricPaths, fraction: ArrayLike) -> FloatArray:
+        """``p_[p,q](s)`` along the solved paths (no new solve)."""
+        if paths.solved is None:
+            return self.interpolate(paths.start, paths.goal, fraction)
+        return reeds_shepp.interpolate(paths.start, paths.solved, fraction)
+
     def pieces(self, p: ArrayLike, q: ArrayLike) -> list[PathPiece]:
         """Arcs and segments of the shortest path."""
         pa, qa = _pairs(p, q)
@@ -516,6 +565,7 @@ __all__ = [
     "FD_STEP",
     "BubbleMetric",
     "DiffDriveMetric",
+    "MetricPaths",
     "ReedsSheppMetric",
     "metric_for_profile",
     "plotter_arm_distance",

@@ -203,18 +203,63 @@ class ReedsSheppPaths:
     segments: FloatArray
     radius: float
 
+    def take(self, rows: slice) -> ReedsSheppPaths:
+        """The paths of the pairs ``rows``."""
+        return ReedsSheppPaths(self.length[rows], self.word[rows], self.segments[rows],
+                               self.radius)
+
 
 _CANDIDATE_COUNT = 44
+
+# where each of a word's (up to) five pieces comes from: a free length t, u or v of its base
+# formula, a fixed quarter turn, or nothing
+_FROM_T, _FROM_U, _FROM_V, _QUARTER_TURN, _UNUSED = 0, 1, 2, 3, 4
+Recipe = tuple[tuple[int, float], ...]
+"""Per piece: (source, sign relative to the symmetry's time flip)."""
+
+
+@dataclass(frozen=True)
+class _Candidates:
+    """The 44 candidate paths of N pairs (R = 1).
+
+    Attributes:
+        length: (C, N) lengths, inf where the word does not apply.
+        word: (C,) word types.
+        free: (3, C, N) the free lengths t, u, v of each candidate's base formula (None when
+            the pieces were not asked for).
+        source, sign: (C, 5) how each piece follows from them (``_FROM_*``, ±1).
+    """
+
+    length: FloatArray
+    word: NDArray[np.int64]
+    free: FloatArray | None
+    source: NDArray[np.int64]
+    sign: FloatArray
+
+    def segments(self, best: NDArray[np.intp]) -> FloatArray:
+        """(N, 5) signed piece lengths of the candidates ``best`` (one per pair)."""
+        assert self.free is not None, "pieces not computed (want_segments=False)"
+        n = best.shape[0]
+        cols = np.arange(n)
+        values = np.empty((5, n))
+        values[:3] = self.free[:, best, cols]
+        values[_QUARTER_TURN] = HALF_PI
+        values[_UNUSED] = 0.0
+        # sign·value: ±1 times the piece, as the symmetries flip it (exact)
+        return np.asarray(self.sign[best] * values[self.source[best], cols[:, None]],
+                          dtype=np.float64)
 
 
 def _candidates(
     x: FloatArray, y: FloatArray, phi: FloatArray, want_segments: bool = True
-) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
-    """Lengths (C, N), word types (C,) and segment lengths (C, N, 5) of the 44 candidates.
+) -> _Candidates:
+    """Lengths, word types and (on demand) the pieces of the 44 candidates.
 
     The time-flip, reflection and backward symmetries only change signs and swap coordinates,
     so every base formula is evaluated once on the stacked transformed inputs (4N or 8N
-    values) rather than once per symmetry. ``want_segments=False`` skips the pieces.
+    values) rather than once per symmetry. The pieces of a candidate are its formula's free
+    lengths, signed and ordered by a recipe: they are assembled for the shortest candidate
+    only. ``want_segments=False`` keeps no free lengths.
     """
     n = x.shape[0]
     cos_p, sin_p = np.cos(phi), np.sin(phi)
@@ -227,27 +272,28 @@ def _candidates(
     x8 = np.concatenate([x4, xb, -xb, xb, -xb])
     y8 = np.concatenate([y4, yb, yb, -yb, -yb])
     p8 = np.concatenate([p4, phi, -phi, -phi, phi])
-    flip = np.array([1.0, -1.0, 1.0, -1.0])[:, None]
+    flip = np.array([1.0, -1.0, 1.0, -1.0])
     refl = np.array([0, 0, 1, 1], dtype=np.int64)
-    quarter = flip * HALF_PI * np.ones((1, n))
 
     lengths: list[FloatArray] = []
     words: list[NDArray[np.int64]] = []
-    slots: list[list[FloatArray]] = [[], [], [], [], []]
+    free: list[list[FloatArray]] = [[], [], []]
+    recipes: list[Recipe] = []
 
     def rows(result: Formula, count: int) -> Formula:
         ok, t, u, v = result
         return ok.reshape(count, n), t.reshape(count, n), u.reshape(count, n), v.reshape(count, n)
 
     def add(ok: BoolArray, total: FloatArray, word: NDArray[np.int64],
-            pieces: tuple[FloatArray, ...]) -> None:
+            tuv: tuple[FloatArray, FloatArray, FloatArray], recipe: Recipe) -> None:
         lengths.append(np.where(ok, total, np.inf))
         words.append(word)
+        recipes.append(recipe)
         if want_segments:
-            zero = np.zeros(total.shape)
-            for k in range(5):
-                slots[k].append(pieces[k] if k < len(pieces) else zero)
+            for k in range(3):
+                free[k].append(tuv[k])
 
+    t_u_v: Recipe = ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_V, 1.0))
     goal = _GoalFromCircles(x8, y8, p8, 4 * n)
     fwd = slice(0, 4 * n)  # the forward transforms: x4, y4, p4
     minus4 = (p4, goal.norm_minus[fwd], goal.bearing_minus[fwd])
@@ -257,42 +303,52 @@ def _candidates(
     # CSC (8.1, 8.2)
     for (ok, t, u, v), base in ((rows(_lp_sp_lp(*minus4), 4), 14),
                                 (rows(_lp_sp_rp(*plus4), 4), 12)):
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v), base + refl,
-            (flip * t, flip * u, flip * v))
-    # CCC (8.3, 8.4), forward then backward
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v), base + refl, (t, u, v), t_u_v)
+    # CCC (8.3, 8.4), forward then backward (pieces in reverse order)
     ok, t, u, v = rows(_lp_rm_l(*minus8), 8)
     total = np.abs(t) + np.abs(u) + np.abs(v)
-    add(ok[:4], total[:4], refl, (flip * t[:4], flip * u[:4], flip * v[:4]))
-    add(ok[4:], total[4:], refl, (flip * v[4:], flip * u[4:], flip * t[4:]))
-    # CCCC (8.7, 8.8)
+    add(ok[:4], total[:4], refl, (t[:4], u[:4], v[:4]), t_u_v)
+    add(ok[4:], total[4:], refl, (t[4:], u[4:], v[4:]),
+        ((_FROM_V, 1.0), (_FROM_U, 1.0), (_FROM_T, 1.0)))
+    # CCCC (8.7, 8.8): the middle arc twice, reversed or not
     ok, t, u, v = rows(_lp_rup_lum_rm(*plus4, goal.norm_plus_forward), 4)
-    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl,
-        (flip * t, flip * u, -flip * u, flip * v))
+    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl, (t, u, v),
+        ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_U, -1.0), (_FROM_V, 1.0)))
     ok, t, u, v = rows(_lp_rum_lum_rp(*plus4), 4)
-    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl,
-        (flip * t, flip * u, flip * u, flip * v))
+    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl, (t, u, v),
+        ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_U, 1.0), (_FROM_V, 1.0)))
     # CCSC (8.9, 8.10) with a fixed quarter turn, forward then backward
     lsl = rows(_lp_rm_sm_lm(*minus8), 8)
     lsr = rows(_lp_rm_sm_rm(*plus8), 8)
     for result, base in ((lsl, 4), (lsr, 8)):
         ok, t, u, v = result[0][:4], result[1][:4], result[2][:4], result[3][:4]
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
-            (flip * t, -quarter, flip * u, flip * v))
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl, (t, u, v),
+            ((_FROM_T, 1.0), (_QUARTER_TURN, -1.0), (_FROM_U, 1.0), (_FROM_V, 1.0)))
     for result, base in ((lsl, 6), (lsr, 10)):
         ok, t, u, v = result[0][4:], result[1][4:], result[2][4:], result[3][4:]
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl,
-            (flip * v, flip * u, -quarter, flip * t))
+        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl, (t, u, v),
+            ((_FROM_V, 1.0), (_FROM_U, 1.0), (_QUARTER_TURN, -1.0), (_FROM_T, 1.0)))
     # CCSCC (8.11) with two fixed quarter turns
     ok, t, u, v = rows(_lp_rm_s_lm_rp(*plus4, goal.norm_plus_forward), 4)
-    add(ok, np.abs(t) + np.abs(u) + np.abs(v) + PI, 16 + refl,
-        (flip * t, -quarter, flip * u, -quarter, flip * v))
-    all_lengths = np.concatenate(lengths, axis=0)
-    all_words = np.concatenate(words)
-    all_segs = (
-        np.stack([np.concatenate(slot, axis=0) for slot in slots], axis=-1)
-        if want_segments else np.zeros((0, n, 5))
+    add(ok, np.abs(t) + np.abs(u) + np.abs(v) + PI, 16 + refl, (t, u, v),
+        ((_FROM_T, 1.0), (_QUARTER_TURN, -1.0), (_FROM_U, 1.0), (_QUARTER_TURN, -1.0),
+         (_FROM_V, 1.0)))
+    # recipes per symmetry row: unused pieces are +0.0 (sign +1), the others flip with time
+    source = np.full((len(recipes), 5), _UNUSED, dtype=np.int64)
+    relative_sign = np.ones((len(recipes), 5))
+    for k, recipe in enumerate(recipes):
+        for slot, (origin, s) in enumerate(recipe):
+            source[k, slot], relative_sign[k, slot] = origin, s
+    source = np.repeat(source, 4, axis=0)
+    sign = np.where(source == _UNUSED, 1.0,
+                    np.repeat(relative_sign, 4, axis=0) * np.tile(flip, len(recipes))[:, None])
+    return _Candidates(
+        length=np.concatenate(lengths, axis=0),
+        word=np.concatenate(words),
+        free=np.stack([np.concatenate(f, axis=0) for f in free]) if want_segments else None,
+        source=source,
+        sign=sign,
     )
-    return all_lengths, all_words, all_segs
 
 
 def _relative(p: FloatArray, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -318,13 +374,13 @@ def shortest_paths(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths
         raise ValueError(f"turning radius must be > 0, got {radius!r}")
     pa, qa = _pairs(p, q)
     x, y, phi = _relative(pa, qa)
-    lengths, words, segs = _candidates(x / radius, y / radius, phi)
-    best = np.argmin(lengths, axis=0)
+    found = _candidates(x / radius, y / radius, phi)
+    best = np.argmin(found.length, axis=0)
     cols = np.arange(pa.shape[0])
     return ReedsSheppPaths(
-        length=lengths[best, cols] * radius,
-        word=words[best],
-        segments=segs[best, cols],
+        length=found.length[best, cols] * radius,
+        word=found.word[best],
+        segments=found.segments(best),
         radius=radius,
     )
 
@@ -335,8 +391,8 @@ def distance(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
         raise ValueError(f"turning radius must be > 0, got {radius!r}")
     pa, qa = _pairs(p, q)
     x, y, phi = _relative(pa, qa)
-    lengths, _, _ = _candidates(x / radius, y / radius, phi, want_segments=False)
-    return np.asarray(lengths.min(axis=0) * radius, dtype=np.float64)
+    found = _candidates(x / radius, y / radius, phi, want_segments=False)
+    return np.asarray(found.length.min(axis=0) * radius, dtype=np.float64)
 
 
 def _advance(

@@ -20,7 +20,7 @@ from hilare.models.geometry import FloatArray
 from hilare.models.robot import load_profile
 from hilare_band import reeds_shepp as rs
 from hilare_band.bubble_band import BubbleBand, BubbleBandParams
-from hilare_band.metrics import DiffDriveMetric, ReedsSheppMetric
+from hilare_band.metrics import DiffDriveMetric, MetricPaths, ReedsSheppMetric
 from hilare_band.obstacles import ObstacleSet, PolygonShape
 
 RADII = (0.5, 1.0, 2.3)
@@ -448,13 +448,17 @@ def test_wanted_differences_equal_the_full_batch(metric: ReedsSheppMetric | Diff
 
 
 @dataclass(frozen=True)
-class _AllGradientsReedsShepp(ReedsSheppMetric):
-    """The metric as the band used it before: every partial derivative computed."""
+class _AsBeforeReedsShepp(ReedsSheppMetric):
+    """The metric as the band used it before: every partial derivative computed, distances
+    alone for the safety check, barycentre paths solved again at each update."""
 
     def distance_gradients(
         self, p: FloatArray, q: FloatArray, wanted_p: object = None, wanted_q: object = None
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         return super().distance_gradients(p, q)
+
+    def shortest_paths(self, p: FloatArray, q: FloatArray) -> MetricPaths:
+        return MetricPaths(p, q, self.distance(p, q))  # nothing solved: interpolation solves
 
 
 def _corridor_band(metric: ReedsSheppMetric, bubbles: int, seed: int, width: float
@@ -492,7 +496,8 @@ def test_band_updates_equal_the_reference_code(
 ) -> None:
     """Updates of a band on the fast paths give, update after update, the centres, radii,
     gradients, velocities, status and reports of the reference code (the previous solver,
-    d_cp and d_cs, every finite difference), through insertions, deletions and refusals."""
+    d_cp and d_cs, every finite difference, barycentre paths solved afresh), through
+    insertions, deletions and refusals."""
     fast = _run(_corridor_band(ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5),
                                bubbles, seed, width), 40)
     with monkeypatch.context() as patch:
@@ -501,7 +506,7 @@ def test_band_updates_equal_the_reference_code(
         patch.setattr(rs, "point_distance_length", _ref_point_distance_length)
         patch.setattr(rs, "segment_distance_detailed", _ref_segment_distance_detailed)
         body = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5).body_radius
-        ref = _run(_corridor_band(_AllGradientsReedsShepp(0.5, body_radius=body), bubbles, seed,
+        ref = _run(_corridor_band(_AsBeforeReedsShepp(0.5, body_radius=body), bubbles, seed,
                                   width), 40)
     for k, (got, want) in enumerate(zip(fast, ref, strict=True)):
         for a, b in zip(got, want, strict=True):
@@ -514,3 +519,52 @@ def test_band_updates_equal_the_reference_code(
     assert sum(r.deleted for r in reports) > 0
     if width < 2.5:
         assert sum(r.refused for r in reports) > 0
+
+
+@pytest.mark.parametrize("metric", _metrics()[::2], ids=["rs0.5", "dd"])
+def test_solved_paths_interpolate_as_a_fresh_solve(metric: ReedsSheppMetric | DiffDriveMetric
+                                                  ) -> None:
+    rng = np.random.default_rng(26)
+    p, q = _pairs_with_special_cases(rng, 300)
+    fraction = rng.uniform(0.0, 1.0, 300)
+    paths = metric.shortest_paths(p, q)
+    assert np.array_equal(paths.length, metric.distance(p, q))
+    assert np.array_equal(metric.interpolate_paths(paths, fraction),
+                          metric.interpolate(p, q, fraction))
+    part = paths.take(slice(100, None))
+    assert np.array_equal(metric.interpolate_paths(part, fraction[100:]),
+                          metric.interpolate(p[100:], q[100:], fraction[100:]))
+
+
+def test_the_band_interpolates_along_the_paths_of_its_safety_check(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """While the centres stay as the last update left them, the barycentres come from the
+    paths kept by its safety check, not from a new solve; a change of the centres (here
+    set_start) makes the band solve again."""
+    metric = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5)
+    # the benchmark's straight corridor: neither insertion nor deletion
+    walls = ObstacleSet.from_segments([[0.0, 0.0], [0.0, 2.8]], [[30.0, 0.0], [30.0, 2.8]])
+    centres = np.column_stack([2.0 + 1.2 * np.arange(20), np.full(20, 1.4), np.zeros(20)])
+    band = BubbleBand(centres, metric, walls,
+                      BubbleBandParams.for_turning_radius(0.5, influence_distance=1.5))
+    solves: list[int] = []
+    original = ReedsSheppMetric.interpolate
+
+    def counting(self: ReedsSheppMetric, p: FloatArray, q: FloatArray,
+                 fraction: FloatArray) -> FloatArray:
+        solves.append(len(p))
+        return original(self, p, q, fraction)
+
+    monkeypatch.setattr(ReedsSheppMetric, "interpolate", counting)
+    band.update()
+    assert solves == [18]  # nothing kept yet
+    for _ in range(5):
+        solves.clear()
+        report = band.update()
+        assert report.inserted == report.deleted == 0
+        assert solves == []
+    band.set_start(band.centres[0] + np.array([0.01, 0.0, 0.0]))
+    solves.clear()
+    band.update()
+    assert solves == [18]
