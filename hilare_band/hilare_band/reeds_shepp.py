@@ -69,7 +69,7 @@ BoolArray = NDArray[np.bool_]
 def _mod2pi(x: FloatArray) -> FloatArray:
     """Angle in [-π, π] (the value of the Reeds–Shepp formulas' mod2pi up to the tie at ±π)."""
     # rint is what round(decimals=0) runs, without its Python wrapper (18 calls per batch)
-    return np.asarray(x - TWO_PI * np.rint(x / TWO_PI), dtype=np.float64)
+    return x - TWO_PI * np.rint(x / TWO_PI)
 
 
 # -- the base formulas of [Reeds 90], for R = 1, each for a whole array -----------------------
@@ -403,12 +403,13 @@ def _advance(
     left = letter == _L
     right = letter == _R
     straight = letter == _S
-    nx = np.where(straight, x + radius * s * np.cos(th), x)
-    ny = np.where(straight, y + radius * s * np.sin(th), y)
-    nx = np.where(left, x + radius * (np.sin(th + s) - np.sin(th)), nx)
-    ny = np.where(left, y - radius * (np.cos(th + s) - np.cos(th)), ny)
-    nx = np.where(right, x - radius * (np.sin(th - s) - np.sin(th)), nx)
-    ny = np.where(right, y + radius * (np.cos(th - s) - np.cos(th)), ny)
+    cos_th, sin_th = np.cos(th), np.sin(th)
+    nx = np.where(straight, x + radius * s * cos_th, x)
+    ny = np.where(straight, y + radius * s * sin_th, y)
+    nx = np.where(left, x + radius * (np.sin(th + s) - sin_th), nx)
+    ny = np.where(left, y - radius * (np.cos(th + s) - cos_th), ny)
+    nx = np.where(right, x - radius * (np.sin(th - s) - sin_th), nx)
+    ny = np.where(right, y + radius * (np.cos(th - s) - cos_th), ny)
     nth = np.where(left, th + s, np.where(right, th - s, th))
     return nx, ny, nth
 

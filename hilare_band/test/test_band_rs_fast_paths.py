@@ -310,6 +310,36 @@ def _ref_segment_distance_detailed(
     return lengths[rows, best], np.asarray(closest, dtype=np.float64), rs._KINKS[best]
 
 
+def _ref_interpolate(p: FloatArray, paths: rs.ReedsSheppPaths, fraction: FloatArray
+                     ) -> FloatArray:
+    """rs.interpolate with its advance step as it was (trigonometry per branch)."""
+
+    def advance(x: FloatArray, y: FloatArray, th: FloatArray, letter: NDArray[np.int64],
+                s: FloatArray, radius: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        left = letter == rs._L
+        right = letter == rs._R
+        straight = letter == rs._S
+        nx = np.where(straight, x + radius * s * np.cos(th), x)
+        ny = np.where(straight, y + radius * s * np.sin(th), y)
+        nx = np.where(left, x + radius * (np.sin(th + s) - np.sin(th)), nx)
+        ny = np.where(left, y - radius * (np.cos(th + s) - np.cos(th)), ny)
+        nx = np.where(right, x - radius * (np.sin(th - s) - np.sin(th)), nx)
+        ny = np.where(right, y + radius * (np.cos(th - s) - np.cos(th)), ny)
+        nth = np.where(left, th + s, np.where(right, th - s, th))
+        return nx, ny, nth
+
+    frac = np.broadcast_to(np.asarray(fraction, dtype=np.float64), paths.length.shape)
+    remaining = np.clip(frac, 0.0, 1.0) * paths.length / paths.radius
+    x, y, th = p[:, 0].copy(), p[:, 1].copy(), p[:, 2].copy()
+    letters = rs._WORD_TABLE[paths.word]
+    for k in range(5):
+        seg = paths.segments[:, k]
+        step = np.sign(seg) * np.minimum(np.abs(seg), remaining)
+        remaining = remaining - np.abs(step)
+        x, y, th = advance(x, y, th, letters[:, k], step, paths.radius)
+    return np.stack([x, y, np.mod(th + math.pi, 2.0 * math.pi) - math.pi], axis=-1)
+
+
 # -- inputs -------------------------------------------------------------------------------------
 
 
@@ -408,6 +438,19 @@ def test_shared_formula_values_give_the_same_paths(radius: float) -> None:
     assert np.array_equal(fast.length, ref.length)
     assert np.array_equal(fast.word, ref.word)
     assert np.array_equal(fast.segments, ref.segments)
+
+
+
+@pytest.mark.parametrize("radius", RADII)
+def test_interpolation_shares_the_heading_trigonometry(radius: float) -> None:
+    """p_[p,q](s) with sin/cos of the heading computed once per piece equals the per-branch
+    form, at the ends, at cusps' fractions and in between."""
+    rng = np.random.default_rng(27)
+    p, q = _pairs_with_special_cases(rng, 1000)
+    paths = rs.shortest_paths(p, q, radius)
+    for fraction in (0.0, 1.0, rng.uniform(0.0, 1.0, 1000), rng.uniform(-0.5, 1.5, 1000)):
+        assert np.array_equal(rs.interpolate(p, paths, fraction),
+                              _ref_interpolate(p, paths, fraction))
 
 
 # -- metrics: only the wanted finite differences ------------------------------------------------
