@@ -73,6 +73,18 @@ def bernstein(n: int, t: ArrayLike) -> FloatArray:
     return np.asarray(_binomials(n) * tt**i * (1.0 - tt) ** (n - i), dtype=np.float64)
 
 
+@lru_cache(maxsize=32)
+def grid_bernstein(n: int, count: int) -> FloatArray:
+    """:func:`bernstein` of degree n on ``linspace(0, 1, count)``, computed once (read-only).
+
+    The timing's rate tables sample every curve on the same grid; the basis depends only on
+    the degree, so each new curve costs one matrix product per derivative.
+    """
+    basis = bernstein(n, np.linspace(0.0, 1.0, count))
+    basis.setflags(write=False)
+    return basis
+
+
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.asarray(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], dtype=np.float64)
 
@@ -120,6 +132,13 @@ class BezierCurve:
         if h.shape[0] == 1:
             return np.repeat(h, np.asarray(t, dtype=np.float64).reshape(-1).shape[0], axis=0)
         return np.asarray(bernstein(h.shape[0] - 1, t) @ h, dtype=np.float64)
+
+    def derivative_on_grid(self, count: int, order: int = 1) -> FloatArray:
+        """:meth:`derivative` at ``linspace(0, 1, count)`` (the same values, cached basis)."""
+        h = self.hodograph(order)
+        if h.shape[0] == 1:
+            return np.repeat(h, count, axis=0)
+        return np.asarray(grid_bernstein(h.shape[0] - 1, count) @ h, dtype=np.float64)
 
     def curvature(self, t: ArrayLike) -> FloatArray:
         """Signed curvature (K,) ``(B' × B'')/|B'|³`` (positive: turning left)."""
@@ -302,6 +321,7 @@ __all__ = [
     "arc_centre",
     "arc_curve",
     "bernstein",
+    "grid_bernstein",
     "radial_error",
     "six_point_parameters",
 ]

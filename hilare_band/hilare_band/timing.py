@@ -18,6 +18,12 @@ The acceleration bounds are "similar" in the thesis (no formula): here φ_m is l
 bisection until the sampled linear and angular accelerations ``a = d|BP'|/dt φ'² + |BP'| φ''``,
 ``α = dΩ/dt φ'² + Ω φ''`` (Ω = κ|BP'|) respect a_m and α_m.
 
+Speed (the Band codel runs these searches dozens of times per step): the candidate laws of a
+search are checked in batches, one array pass per batch, taking exactly the steps of one check
+per candidate; the cubic's duration is bracketed by its closed form; a geometry remembers its
+answers. Every result equals that of the plain implementation, bit for bit
+(``test_bezier_timing_fast_paths``).
+
 Turns on the spot (zero turning radius) use the same laws on the heading (rate |Δθ|, limits
 ω_m, α_m).
 """
@@ -26,6 +32,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Optional, Protocol
@@ -41,7 +48,8 @@ SAMPLES = 161
 """Samples of a profile when checking the limits."""
 
 TABLE_SIZE = 257
-"""Grid of the rate tables used by the limit checks (linear interpolation in t)."""
+"""Grid of the rate tables used by the limit checks (linear interpolation in t). TABLE_SIZE − 1
+must be a power of two (:func:`interpolate_rates` locates φ on the grid by one product)."""
 
 RATE_TOLERANCE = 2e-3
 """Relative resolution of the searches on φ_m and on the end speed."""
@@ -82,10 +90,45 @@ class Geometry(Protocol):
     def rate_table(self) -> tuple[FloatArray, ...]:
         """(t, |dP/dt|, dθ/dt, d|dP/dt|/dt, d²θ/dt²) on a fixed grid, for fast checks."""
 
+    @property
+    def end_linear_rates(self) -> tuple[float, float]:
+        """|dP/dt| at t = 0 and t = 1 (they turn end speeds into end rates φ_i, φ_f)."""
+
+    @property
+    def rate_interpolation(self) -> RateInterpolation:
+        """The rate table prepared for :func:`interpolate_rates`."""
+
+    @property
+    def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
+        """:func:`parameterize`'s answers on this geometry (a law, or why none exists)."""
+
+
+def _table_grid() -> FloatArray:
+    return np.linspace(0.0, 1.0, TABLE_SIZE)
+
 
 def _table(geometry: Geometry) -> tuple[FloatArray, ...]:
-    t = np.linspace(0.0, 1.0, TABLE_SIZE)
+    t = _table_grid()
     return (t, *geometry.rates(t))
+
+
+def _end_linear_rates(geometry: Geometry) -> tuple[float, float]:
+    lin, _, _, _ = geometry.rates(np.array([0.0, 1.0]))
+    return float(lin[0]), float(lin[1])
+
+
+def _curve_rates(
+    d1: FloatArray, d2: FloatArray, d3: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """|B'|, the turning rate κ|B'| and their t-derivatives from the first three derivatives."""
+    speed = np.maximum(np.linalg.norm(d1, axis=1), 1e-12)
+    cross12 = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    cross13 = d1[:, 0] * d3[:, 1] - d1[:, 1] * d3[:, 0]
+    dot12 = np.sum(d1 * d2, axis=1)
+    turn = cross12 / speed**2  # dθ/dt = κ|B'|
+    dspeed = dot12 / speed
+    dturn = cross13 / speed**2 - 2.0 * cross12 * dot12 / speed**4
+    return speed, turn, dspeed, dturn
 
 
 @dataclass(frozen=True)
@@ -102,15 +145,7 @@ class CurveGeometry:
     def rates(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """|B'|, the turning rate κ|B'| and their t-derivatives."""
         c = self.piece.curve
-        d1, d2, d3 = c.derivative(t, 1), c.derivative(t, 2), c.derivative(t, 3)
-        speed = np.maximum(np.linalg.norm(d1, axis=1), 1e-12)
-        cross12 = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-        cross13 = d1[:, 0] * d3[:, 1] - d1[:, 1] * d3[:, 0]
-        dot12 = np.sum(d1 * d2, axis=1)
-        turn = cross12 / speed**2  # dθ/dt = κ|B'|
-        dspeed = dot12 / speed
-        dturn = cross13 / speed**2 - 2.0 * cross12 * dot12 / speed**4
-        return speed, turn, dspeed, dturn
+        return _curve_rates(c.derivative(t, 1), c.derivative(t, 2), c.derivative(t, 3))
 
     def linear_rate_bound(self) -> float:
         """``n max|Δp|`` (convex hull of the hodograph, §7.2)."""
@@ -127,8 +162,28 @@ class CurveGeometry:
 
     @cached_property
     def rate_table(self) -> tuple[FloatArray, ...]:
-        """Rates on the grid (computed once)."""
-        return _table(self)
+        """Rates on the grid (computed once; the Bernstein basis of the grid is shared by all
+        curves of a degree, so the values equal :meth:`rates` on the grid)."""
+        c = self.piece.curve
+        derivatives = (c.derivative_on_grid(TABLE_SIZE, k) for k in (1, 2, 3))
+        return (_table_grid(), *_curve_rates(*derivatives))
+
+    @cached_property
+    def rate_interpolation(self) -> RateInterpolation:
+        """The rate table prepared for the limit checks (computed once)."""
+        return RateInterpolation.of(self.rate_table)
+
+    @cached_property
+    def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
+        """:func:`parameterize`'s answers on this geometry (filled as they are computed)."""
+        return {}
+
+    @cached_property
+    def end_linear_rates(self) -> tuple[float, float]:
+        """|B'(0)| and |B'(1)|: the ends of the table's |B'| (the grid's ends are t = 0 and 1,
+        where the Bernstein rows are exact zeros and ones, so these are :meth:`rates`)."""
+        speed = self.rate_table[1]
+        return float(speed[0]), float(speed[-1])
 
     @cached_property
     def _bounds(self) -> tuple[float, float]:
@@ -164,6 +219,21 @@ class TurnGeometry:
     def rate_table(self) -> tuple[FloatArray, ...]:
         """Rates on the grid (computed once)."""
         return _table(self)
+
+    @cached_property
+    def rate_interpolation(self) -> RateInterpolation:
+        """The rate table prepared for the limit checks (computed once)."""
+        return RateInterpolation.of(self.rate_table)
+
+    @cached_property
+    def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
+        """:func:`parameterize`'s answers on this geometry (filled as they are computed)."""
+        return {}
+
+    @cached_property
+    def end_linear_rates(self) -> tuple[float, float]:
+        """(0, 0): the reference point does not move."""
+        return _end_linear_rates(self)
 
     def pose(self, t: FloatArray) -> FloatArray:
         """The fixed point with the heading turning linearly in t."""
@@ -215,11 +285,24 @@ class TimeLaw:
         lo, hi = 0.0, self.duration
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            if float(self.evaluate(np.array([mid]))[0][0]) < phi:
+            if self.phi_at(mid) < phi:
                 lo = mid
             else:
                 hi = mid
         return 0.5 * (lo + hi)
+
+    def phi_at(self, s: float) -> float:
+        """φ at one time s: :meth:`evaluate`'s arithmetic on floats (the same value, without
+        the array overhead that dominated the 60 steps of :meth:`time_at`)."""
+        s = min(max(s, 0.0), self.duration)
+        value = 0.0
+        last = len(self.pieces) - 1
+        for k, pc in enumerate(self.pieces):
+            # as in evaluate(), a later piece that also holds s wins
+            if s >= pc.s0 and (s < pc.s1 or k == last):
+                tau = s - pc.s0
+                value = pc.c0 + tau * (pc.c1 + tau * (pc.c2 + tau * pc.c3))
+        return float(value)
 
     def evaluate(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """φ, φ' and φ'' at times s (clipped to [0, Δs])."""
@@ -246,30 +329,82 @@ def _hermite(s0: float, length: float, phi0: float, phi1: float, d0: float,
     return CubicPiece(s0, s0 + h, phi0, d0, c2, c3)
 
 
+def _cubic_rate_extremes(phi_i: float, phi_f: float, u: float) -> tuple[float, float]:
+    """Largest and smallest φ' of the cubic law whose duration is u (in units of T).
+
+    h(τ) = aτ + (3 − 2a − b)τ² + (a + b − 2)τ³ with a = φ_i u, b = φ_f u, and φ' = h'(τ)/u on
+    τ ∈ [0, 1]: the extremes are at the ends or at the vertex of the parabola h'.
+    """
+    a, b = phi_i * u, phi_f * u
+    c1, c2, c3 = a, 2.0 * (3.0 - 2.0 * a - b), 3.0 * (a + b - 2.0)
+    # h'(0) and h'(1), written as h'(τ) at τ = 0 and 1 to keep the rounding of the general form
+    largest = smallest = c1 + c2 * 0.0 + c3 * 0.0 * 0.0
+    at_end = c1 + c2 * 1.0 + c3 * 1.0 * 1.0
+    largest, smallest = max(largest, at_end), min(smallest, at_end)
+    if abs(c3) > 1e-15:
+        v = -c2 / (2.0 * c3)
+        if 0.0 < v < 1.0:
+            at_vertex = c1 + c2 * v + c3 * v * v
+            largest, smallest = max(largest, at_vertex), min(smallest, at_vertex)
+    return largest / u, smallest / u
+
+
+CUBIC_BRACKET = 1e-10
+"""Relative half-width of the bracket around the closed-form cubic duration."""
+
+CUBIC_SEPARATION = 1e-11
+"""Relative margin by which max φ' must clear φ_m at the bracket ends: far above the rounding
+of :func:`_cubic_rate_extremes` (about 1e-13 relative)."""
+
+
+def _cubic_duration_bracket(phi_i: float, phi_f: float, phi_m: float) -> tuple[float, float]:
+    """(below, above): every u <= below has max φ' > φ_m, every u >= above has max φ' <= φ_m
+    (−inf / +inf when not established), as computed by :func:`_cubic_rate_extremes`.
+
+    For every τ, φ'(τ) = φ_i + 2(3/u − 2φ_i − φ_f)τ + 3(φ_i + φ_f − 2/u)τ² has the derivative
+    −6τ(1 − τ)/u² <= 0 in u, so max φ' does not increase with u. The closed form of
+    max φ' = φ_m (digest §3.5 a, the root of the printed quadratic, written stably),
+    ``u* = 3 / (φ_i + φ_f + φ_m + sqrt((φ_m − φ_i)(φ_m − φ_f)))``, gives the candidates
+    u*(1 ∓ ε); each is kept only if the exact evaluation puts it clearly on its side (when
+    φ_i = φ_m, max φ' stays at φ_m beyond u*, and the upper side is left open).
+    """
+    total = phi_i + phi_f + phi_m + math.sqrt(max((phi_m - phi_i) * (phi_m - phi_f), 0.0))
+    guess = 3.0 / total if total > 0.0 else math.inf
+    if not math.isfinite(guess):
+        return -math.inf, math.inf
+    below, above = guess * (1.0 - CUBIC_BRACKET), guess * (1.0 + CUBIC_BRACKET)
+    if not _cubic_rate_extremes(phi_i, phi_f, below)[0] > phi_m * (1.0 + CUBIC_SEPARATION):
+        below = -math.inf
+    if not _cubic_rate_extremes(phi_i, phi_f, above)[0] < phi_m * (1.0 - CUBIC_SEPARATION):
+        above = math.inf
+    return below, above
+
+
 def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
     """One cubic (7.17-7.18): the shortest duration with φ' <= φ_m and φ' >= 0.
+
+    The duration (u = Δs/T) is the bisection's answer to 1e-9 relative; the bracket of
+    :func:`_cubic_duration_bracket` answers its steps outside a 2e-10 wide window around the
+    closed form, so that only the few steps inside it evaluate the cubic: the same steps and
+    the same result, bit for bit, as evaluating at every step.
 
     Raises:
         InfeasibleTimingError: the end rates exceed φ_m or no monotone cubic exists.
     """
     if max(phi_i, phi_f) > phi_m * (1 + 1e-9):
         raise InfeasibleTimingError(f"end rates {phi_i:.4g}, {phi_f:.4g} exceed φ_m = {phi_m:.4g}")
+    below, above = _cubic_duration_bracket(phi_i, phi_f, phi_m)
 
-    def extremes(u: float) -> tuple[float, float]:
-        # h(τ) = aτ + (3 − 2a − b)τ² + (a + b − 2)τ³, φ' = h'(τ)/u, τ ∈ [0, 1]
-        a, b = phi_i * u, phi_f * u
-        c1, c2, c3 = a, 2.0 * (3.0 - 2.0 * a - b), 3.0 * (a + b - 2.0)
-        taus = [0.0, 1.0]
-        if abs(c3) > 1e-15:
-            v = -c2 / (2.0 * c3)
-            if 0.0 < v < 1.0:
-                taus.append(v)
-        vals = [c1 + c2 * t + c3 * t * t for t in taus]
-        return max(vals) / u, min(vals) / u
+    def too_fast(u: float) -> bool:
+        if u <= below:
+            return True
+        if u >= above:
+            return False
+        return _cubic_rate_extremes(phi_i, phi_f, u)[0] > phi_m
 
-    # the smallest u (duration/T) with max φ' <= φ_m; max φ' decreases as u grows
+    # the smallest u with max φ' <= φ_m; max φ' decreases as u grows
     lo, hi = 1e-9, 1.0
-    while extremes(hi)[0] > phi_m:
+    while too_fast(hi):
         hi *= 2.0
         if hi > 1e9:
             raise InfeasibleTimingError("no cubic reaches the end rates")
@@ -277,12 +412,16 @@ def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
         if hi - lo <= 1e-9 * hi:
             break
         mid = 0.5 * (lo + hi)
-        if extremes(mid)[0] > phi_m:
+        if mid <= below:
+            lo = mid
+        elif mid >= above:
+            hi = mid
+        elif _cubic_rate_extremes(phi_i, phi_f, mid)[0] > phi_m:
             lo = mid
         else:
             hi = mid
     u = hi
-    if extremes(u)[1] < -1e-9:
+    if _cubic_rate_extremes(phi_i, phi_f, u)[1] < -1e-9:
         raise InfeasibleTimingError(
             f"the cubic from φ_i = {phi_i:.4g} to φ_f = {phi_f:.4g} under φ_m = {phi_m:.4g} "
             "would move backward"
@@ -429,21 +568,219 @@ def _law(options: TimingOptions, phi_i: float, phi_f: float, phi_m: float) -> Ti
     return spline_law(phi_i, phi_f, phi_m, share, options.degenerate_b)
 
 
-def _within(piece: TimedPiece, limits: LimitsLike, slack: float = 1e-6) -> bool:
-    """The sampled profile respects the four limits (rates interpolated from the table)."""
-    phi, d1, d2 = piece.law.evaluate(np.linspace(0.0, piece.duration, SAMPLES))
-    t, lin_t, turn_t, dlin_t, dturn_t = piece.geometry.rate_table
-    lin = np.interp(phi, t, lin_t)
-    turn = np.interp(phi, t, turn_t)
-    sq = d1 * d1
-    a = np.interp(phi, t, dlin_t) * sq + lin * d2
-    alpha = np.interp(phi, t, dturn_t) * sq + turn * d2
-    return bool(
-        np.max(np.abs(lin * d1)) <= limits.v_max * (1 + slack)
-        and np.max(np.abs(turn * d1)) <= limits.w_max * (1 + slack)
-        and np.max(np.abs(a)) <= limits.a_max * (1 + slack)
-        and np.max(np.abs(alpha)) <= limits.alpha_max * (1 + slack)
-    )
+_PADDING_PIECE = (math.inf, 0.0, 0.0, 0.0, 0.0)
+"""s0, c0..c3 of a piece that no sample selects (it starts at +inf)."""
+
+
+def _evaluate_laws(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...]:
+    """φ, φ', φ'' (M, count) of M laws, each at ``linspace(0, duration, count)``.
+
+    Row by row the same samples and the same arithmetic as :meth:`TimeLaw.evaluate` (hence
+    the same values), in one pass of array operations instead of one per law and piece. The
+    laws built by this module have pieces that follow each other (each starts where the
+    previous one ends), so a sample belongs to the last piece starting at or before it; a
+    law of another shape is evaluated on its own.
+    """
+    width = max(len(law.pieces) for law in laws)
+    flat: list[float] = []
+    durations_list: list[float] = []
+    for law in laws:
+        pieces = law.pieces
+        for k, pc in enumerate(pieces):
+            if k and pc.s0 != pieces[k - 1].s1:
+                return _evaluate_laws_one_by_one(laws, count)
+            flat += (pc.s0, pc.c0, pc.c1, pc.c2, pc.c3)
+        flat += _PADDING_PIECE * (width - len(pieces))
+        durations_list.append(pieces[-1].s1)
+    coefficients = np.array(flat).reshape(len(laws) * width, 5)  # s0, c0..c3 per piece
+    durations = np.array(durations_list)
+    # np.linspace(0, duration, count) row by row (its arithmetic: k·(duration/(count − 1)),
+    # the last sample set to the duration); every sample lies in [0, duration], so the
+    # clipping of evaluate() changes nothing
+    s = np.arange(count, dtype=np.float64) * (durations / (count - 1))[:, None]
+    s[:, -1] = durations
+    if width == 1:
+        # one piece per law (the cubic): its coefficients broadcast along the row
+        s0, c0, c1, c2, c3 = (column[:, None] for column in coefficients.T)
+    else:
+        index = np.arange(0, len(laws) * width, width)[:, None] + (
+            s >= coefficients[1::width, 0, None])
+        for k in range(2, width):
+            index += s >= coefficients[k::width, 0, None]
+        # np.take: much faster than fancy indexing, and contiguous results
+        s0, c0, c1, c2, c3 = (np.take(column, index) for column in coefficients.T)
+    tau = s - s0
+    twice_c2 = 2.0 * c2
+    phi = c0 + tau * (c1 + tau * (c2 + tau * c3))
+    d1 = c1 + tau * (twice_c2 + 3.0 * tau * c3)
+    d2 = twice_c2 + 6.0 * tau * c3
+    return phi, d1, d2
+
+
+def _evaluate_laws_one_by_one(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...]:
+    values = [law.evaluate(np.linspace(0.0, law.duration, count)) for law in laws]
+    phi, d1, d2 = (np.array([v[k] for v in values]) for k in range(3))
+    return phi, d1, d2
+
+
+@dataclass(frozen=True)
+class RateInterpolation:
+    """The rate table laid out for :func:`interpolate_rates`.
+
+    Attributes:
+        rows: (9, TABLE_SIZE + 1): per column a node t_j, the four rates there and the four
+            slopes to the next node; column 0 (φ < 0) and the last one (φ >= 1) are the end
+            values with zero slopes, columns 1..TABLE_SIZE − 1 the grid intervals (stored
+            by quantity so that each one gathered is a contiguous array).
+        values: (TABLE_SIZE, 4) the rates at the nodes (for the np.interp fallback).
+        t: (TABLE_SIZE,) the nodes.
+    """
+
+    rows: FloatArray
+    values: FloatArray
+    t: FloatArray
+
+    @classmethod
+    def of(cls, table: tuple[FloatArray, ...]) -> RateInterpolation:
+        """From ``(t, |dP/dt|, dθ/dt, d|dP/dt|/dt, d²θ/dt²)`` on the uniform grid."""
+        t = table[0]
+        values = np.column_stack(table[1:])
+        # np.interp's slopes: (y[j+1] − y[j]) / (x[j+1] − x[j])
+        slopes = (values[1:] - values[:-1]) / (t[1:] - t[:-1])[:, None]
+        flat = np.zeros((1, 4))
+        rows = np.vstack([
+            np.hstack([t[:1, None], values[:1], flat]),
+            np.hstack([t[:-1, None], values[:-1], slopes]),
+            np.hstack([t[-1:, None], values[-1:], flat]),
+        ])
+        return cls(np.ascontiguousarray(rows.T), values, t)
+
+
+def interpolate_rates(table: RateInterpolation, phi: FloatArray) -> FloatArray:
+    """``np.interp(phi, t, rate)`` of the four rates at once (4, ...), the same values.
+
+    The grid is ``linspace(0, 1, TABLE_SIZE)`` with TABLE_SIZE − 1 a power of two, so its
+    nodes are exact binary fractions and the interval of φ is ``floor(φ (TABLE_SIZE − 1))``
+    (np.interp finds it by binary search); inside it, np.interp's formula
+    ``slope·(φ − t_j) + y_j``; before the first node and from the last one on, the end values
+    (rows of zero slope), as np.interp does.
+    """
+    intervals = TABLE_SIZE - 1
+    row_index = np.clip(np.floor(phi * intervals) + 1.0, 0, intervals + 1).astype(np.intp)
+    rows = np.take(table.rows, row_index, axis=1)  # (9, ...)
+    out = rows[5:] * (phi - rows[0]) + rows[1:5]
+    if np.isnan(out).any():  # np.interp retries from the right node; not worth copying
+        out = np.stack([np.interp(phi, table.t, table.values[:, k]) for k in range(4)])
+    return out
+
+
+def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
+                 slack: float = 1e-6) -> FloatArray:
+    """For each law, whether its sampled profile on ``geometry`` respects the four limits.
+
+    The verdicts of one check per law, computed at once: the searches of :func:`parameterize`
+    ask about several candidate laws per step. v = |B'|φ', ω = Ω φ', a = d|B'|/dt φ'² + |B'|φ''
+    and α = dΩ/dt φ'² + Ω φ'' (Ω = κ|B'|), with the rates interpolated from the table.
+    """
+    phi, d1, d2 = _evaluate_laws(laws, SAMPLES)
+    rates = interpolate_rates(geometry.rate_interpolation, phi)  # |B'|, Ω, d|B'|/dt, dΩ/dt
+    moving = rates[:2]
+    profile = np.empty(rates.shape)
+    np.multiply(moving, d1, out=profile[:2])  # v, ω
+    np.multiply(rates[2:], d1 * d1, out=profile[2:])
+    profile[2:] += moving * d2  # a, α
+    peaks = np.abs(profile).max(axis=2)  # (4, M)
+    bounds = np.array([limits.v_max, limits.w_max, limits.a_max, limits.alpha_max])
+    return np.asarray((peaks <= (bounds * (1 + slack))[:, None]).all(axis=0))
+
+
+SCAN_FRACTIONS = np.linspace(0.05, 1.0, 20)
+"""Where :func:`parameterize` looks for a first feasible φ_m between the floor and the cap."""
+
+BISECTION_LEVELS = 3
+"""Bisection steps resolved per batch: all 2^levels − 1 midpoints they may visit."""
+
+BISECTION_STEPS = 40
+"""At most this many bisection steps on φ_m."""
+
+
+BisectionPath = tuple[bool, ...]
+"""The outcomes (True: feasible, the lower end moves up) of the bisection steps so far."""
+
+
+def _bisection_tree(lo: float, hi: float, levels: int) -> dict[BisectionPath, float]:
+    """The midpoints the next ``levels`` steps of the bisection of [lo, hi] may visit, by the
+    outcomes leading to them (a branch ends where the interval is within the tolerance)."""
+    tree: dict[BisectionPath, float] = {}
+    pending: list[tuple[BisectionPath, float, float]] = [((), lo, hi)]
+    while pending:
+        path, lo_, hi_ = pending.pop()
+        if len(path) == levels or hi_ - lo_ <= RATE_TOLERANCE * hi_:
+            continue
+        mid = 0.5 * (lo_ + hi_)
+        tree[path] = mid
+        pending.append(((*path, True), mid, hi_))
+        pending.append(((*path, False), lo_, mid))
+    return tree
+
+
+class _LawSearch:
+    """The candidate laws of one :func:`parameterize` call, checked in batches."""
+
+    def __init__(self, geometry: Geometry, limits: LimitsLike, options: TimingOptions,
+                 phi_i: float, phi_f: float) -> None:
+        self.geometry = geometry
+        self.limits = limits
+        self.options = options
+        self.phi_i = phi_i
+        self.phi_f = phi_f
+
+    def law(self, phi_m: float) -> Optional[TimeLaw]:
+        """The law for ``phi_m``, None when the law cannot meet the end rates."""
+        try:
+            return _law(self.options, self.phi_i, self.phi_f, phi_m)
+        except InfeasibleTimingError:
+            return None
+
+    def feasible(self, phi_ms: Sequence[float]) -> list[Optional[TimeLaw]]:
+        """Per candidate φ_m, its law if it exists and respects the limits, else None."""
+        laws = [self.law(phi_m) for phi_m in phi_ms]
+        built = [law for law in laws if law is not None]
+        if not built:
+            return laws
+        verdicts = iter(_laws_within(self.geometry, built, self.limits).tolist())
+        return [law if law is not None and next(verdicts) else None for law in laws]
+
+    def first_feasible(self, phi_ms: Sequence[float]) -> Optional[tuple[int, TimeLaw]]:
+        """The first candidate (in order) that is feasible, and its law."""
+        for index, law in enumerate(self.feasible(phi_ms)):
+            if law is not None:
+                return index, law
+        return None
+
+    def bisect(self, lo: float, hi: float, law: TimeLaw) -> tuple[float, TimeLaw]:
+        """The bisection of φ_m in [lo, hi] (lo feasible with ``law``) to ``RATE_TOLERANCE``.
+
+        Each batch holds the midpoints of the next ``BISECTION_LEVELS`` steps down both
+        branches, so the walk takes exactly the steps (and floating-point midpoints) of a
+        one-check-per-step bisection.
+        """
+        steps = 0
+        while steps < BISECTION_STEPS and not hi - lo <= RATE_TOLERANCE * hi:
+            tree = _bisection_tree(lo, hi, min(BISECTION_LEVELS, BISECTION_STEPS - steps))
+            paths = list(tree)
+            verdicts = dict(zip(paths, self.feasible([tree[q] for q in paths]), strict=True))
+            path: BisectionPath = ()
+            while path in tree:
+                mid = tree[path]
+                found = verdicts[path]
+                if found is not None:
+                    law, lo = found, mid
+                else:
+                    hi = mid
+                path += (found is not None,)
+                steps += 1
+        return lo, law
 
 
 def parameterize(
@@ -455,6 +792,10 @@ def parameterize(
 ) -> TimedPiece:
     """The fastest law of the chosen kind from ``v_start`` to ``v_end`` within the limits.
 
+    φ_m is the largest rate the convex-hull bounds allow (v_m, ω_m, §7.2) when that law meets
+    the acceleration limits; otherwise the first feasible rate of a scan upwards from the end
+    rates, refined by bisection toward the cap.
+
     Raises:
         ValueError: negative or non-finite end speeds.
         InfeasibleTimingError: the end speeds cannot be met on this piece within the limits.
@@ -463,15 +804,33 @@ def parameterize(
     for name, v in (("v_start", v_start), ("v_end", v_end)):
         if not (math.isfinite(v) and v >= 0.0):
             raise ValueError(f"{name} must be finite and >= 0, got {v!r}")
-    zero_one = np.array([0.0, 1.0])
-    lin, _, _, _ = geometry.rates(zero_one)
+    # the controller asks the same question several times per step (max_end_speed's last
+    # probe, then the timing at that speed; entry_cap's startability, then its end speed):
+    # the answer depends only on these, so each geometry keeps it
+    key = (v_start, v_end, limits.v_max, limits.w_max, limits.a_max, limits.alpha_max, opts)
+    known = geometry.timing_memo.get(key)
+    if known is None:
+        try:
+            known = _parameterize(geometry, v_start, v_end, limits, opts)
+        except InfeasibleTimingError as error:
+            known = str(error)
+        geometry.timing_memo[key] = known
+    if isinstance(known, str):
+        raise InfeasibleTimingError(known)
+    return known
+
+
+def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: LimitsLike,
+                  opts: TimingOptions) -> TimedPiece:
+    """:func:`parameterize` once its arguments are checked."""
     if geometry.direction == 0:
         if v_start > 0.0 or v_end > 0.0:
             raise InfeasibleTimingError("a turn on the spot starts and ends at rest")
         phi_i = phi_f = 0.0
     else:
-        phi_i = v_start / max(float(lin[0]), 1e-12)
-        phi_f = v_end / max(float(lin[1]), 1e-12)
+        lin_start, lin_end = geometry.end_linear_rates
+        phi_i = v_start / max(lin_start, 1e-12)
+        phi_f = v_end / max(lin_end, 1e-12)
     caps = []
     if geometry.linear_rate_bound() > 0.0:
         caps.append(limits.v_max / geometry.linear_rate_bound())
@@ -486,46 +845,29 @@ def parameterize(
             f"end speeds {v_start:.3g}, {v_end:.3g} m/s exceed what the piece allows "
             f"(φ_m = {phi_cap:.4g})"
         )
-
-    def timed(phi_m: float) -> Optional[TimedPiece]:
-        try:
-            law = _law(opts, phi_i, phi_f, phi_m)
-        except InfeasibleTimingError:
-            return None
-        return TimedPiece(geometry, law, v_start, v_end, phi_m)
-
-    best = timed(phi_cap)
-    if best is not None and _within(best, limits):
-        return best
+    search = _LawSearch(geometry, limits, opts, phi_i, phi_f)
     lo, hi = floor, phi_cap
-    found: Optional[TimedPiece] = None
-    low_piece = timed(max(lo, 1e-9))
-    if low_piece is not None and _within(low_piece, limits):
-        found = low_piece
+    # the fastest law, and the slowest one in the same batch (needed whenever the fastest
+    # fails, which is most of the time)
+    slowest = max(lo, 1e-9)
+    fastest_law, slowest_law = search.feasible([phi_cap, slowest])
+    if fastest_law is not None:
+        return TimedPiece(geometry, fastest_law, v_start, v_end, phi_cap)
+    if slowest_law is not None:
+        start, start_law = slowest, slowest_law
     else:
-        # slower is not always easier (the end rates must still be met): scan upwards
-        for frac in np.linspace(0.05, 1.0, 20):
-            cand = timed(lo + frac * (hi - lo))
-            if cand is not None and _within(cand, limits):
-                found = cand
-                lo = lo + frac * (hi - lo)
-                break
-        if found is None:
+        # slower is not always easier (the end rates must still be met): scan upwards, in
+        # one batch (when the slowest fails, the scan mostly fails throughout)
+        scan = [lo + frac * (hi - lo) for frac in SCAN_FRACTIONS]
+        first = search.first_feasible(scan)
+        if first is None:
             raise InfeasibleTimingError(
                 f"no {opts.law.value} law meets the limits from {v_start:.3g} to "
                 f"{v_end:.3g} m/s on this piece"
             )
-    lo = found.phi_max
-    for _ in range(40):
-        if hi - lo <= RATE_TOLERANCE * hi:
-            break
-        mid = 0.5 * (lo + hi)
-        cand = timed(mid)
-        if cand is not None and _within(cand, limits):
-            found, lo = cand, mid
-        else:
-            hi = mid
-    return found
+        start, start_law = scan[first[0]], first[1]
+    phi_m, law = search.bisect(start, hi, start_law)
+    return TimedPiece(geometry, law, v_start, v_end, phi_m)
 
 
 def max_end_speed(

@@ -1,0 +1,429 @@
+"""The fast paths of the Bézier timing give the results of the plain implementation, bit for bit.
+
+The reference below is the implementation the fast paths replaced (one limit check per
+candidate law through :meth:`TimeLaw.evaluate` and ``np.interp``, one bisection step per
+evaluation of the cubic, the Bernstein basis recomputed per call). Every fast path is compared
+with it on random pieces and rates with ``==``, so a change in any bit fails.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from typing import Optional
+
+import numpy as np
+import pytest
+
+from hilare.models.kinematics import KinematicLimits
+from hilare.models.robot import load_profile
+from hilare_band.bezier import Approximation, BezierCurve, CurvePiece, approximate_piece
+from hilare_band.execution import ControllerParams, ExecutionController
+from hilare_band.pieces import PathPiece, PieceKind
+from hilare_band.timing import (
+    SAMPLES,
+    TABLE_SIZE,
+    CubicPiece,
+    CurveGeometry,
+    InfeasibleTimingError,
+    RateInterpolation,
+    TimedPiece,
+    TimeLaw,
+    TimingLaw,
+    TimingOptions,
+    TurnGeometry,
+    interpolate_rates,
+    max_end_speed,
+    parameterize,
+    polynomial_law,
+    spline_law,
+)
+from hilare_band.timing import _evaluate_laws as evaluate_laws
+from hilare_band.timing import _law as law_of
+from hilare_band.timing import _laws_within as laws_within
+
+HILARE2 = load_profile("hilare2").limits
+RATE_TOLERANCE = 2e-3
+
+# -- the reference: the implementation before the fast paths ----------------------------------
+
+
+def reference_rate_table(geometry: CurveGeometry) -> tuple[np.ndarray, ...]:
+    t = np.linspace(0.0, 1.0, TABLE_SIZE)
+    return (t, *geometry.rates(t))
+
+
+def reference_within(piece: TimedPiece, table: tuple[np.ndarray, ...],
+                     limits: KinematicLimits, slack: float = 1e-6) -> bool:
+    phi, d1, d2 = piece.law.evaluate(np.linspace(0.0, piece.duration, SAMPLES))
+    t, lin_t, turn_t, dlin_t, dturn_t = table
+    lin = np.interp(phi, t, lin_t)
+    turn = np.interp(phi, t, turn_t)
+    sq = d1 * d1
+    a = np.interp(phi, t, dlin_t) * sq + lin * d2
+    alpha = np.interp(phi, t, dturn_t) * sq + turn * d2
+    return bool(
+        np.max(np.abs(lin * d1)) <= limits.v_max * (1 + slack)
+        and np.max(np.abs(turn * d1)) <= limits.w_max * (1 + slack)
+        and np.max(np.abs(a)) <= limits.a_max * (1 + slack)
+        and np.max(np.abs(alpha)) <= limits.alpha_max * (1 + slack)
+    )
+
+
+def reference_polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
+    if max(phi_i, phi_f) > phi_m * (1 + 1e-9):
+        raise InfeasibleTimingError("end rates exceed φ_m")
+
+    def extremes(u: float) -> tuple[float, float]:
+        a, b = phi_i * u, phi_f * u
+        c1, c2, c3 = a, 2.0 * (3.0 - 2.0 * a - b), 3.0 * (a + b - 2.0)
+        taus = [0.0, 1.0]
+        if abs(c3) > 1e-15:
+            v = -c2 / (2.0 * c3)
+            if 0.0 < v < 1.0:
+                taus.append(v)
+        vals = [c1 + c2 * t + c3 * t * t for t in taus]
+        return max(vals) / u, min(vals) / u
+
+    lo, hi = 1e-9, 1.0
+    while extremes(hi)[0] > phi_m:
+        hi *= 2.0
+        if hi > 1e9:
+            raise InfeasibleTimingError("no cubic reaches the end rates")
+    for _ in range(100):
+        if hi - lo <= 1e-9 * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        if extremes(mid)[0] > phi_m:
+            lo = mid
+        else:
+            hi = mid
+    u = hi
+    if extremes(u)[1] < -1e-9:
+        raise InfeasibleTimingError("would move backward")
+    h = u
+    c2 = (3.0 * (1.0 - 0.0) / h - 2.0 * phi_i - phi_f) / h
+    c3 = (phi_i + phi_f - 2.0 * (1.0 - 0.0) / h) / (h * h)
+    return TimeLaw((CubicPiece(0.0, h, 0.0, phi_i, c2, c3),))
+
+
+def reference_law(options: TimingOptions, phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
+    if options.law is TimingLaw.POLYNOMIAL:
+        return reference_polynomial_law(phi_i, phi_f, phi_m)
+    share = options.cruise_share if options.law is TimingLaw.SPLINE3 else 0.0
+    return spline_law(phi_i, phi_f, phi_m, share, options.degenerate_b)
+
+
+def reference_parameterize(geometry: CurveGeometry, v_start: float, v_end: float,
+                           limits: KinematicLimits, opts: TimingOptions) -> TimedPiece:
+    table = reference_rate_table(geometry)
+    lin, _, _, _ = geometry.rates(np.array([0.0, 1.0]))
+    phi_i = v_start / max(float(lin[0]), 1e-12)
+    phi_f = v_end / max(float(lin[1]), 1e-12)
+    caps = []
+    speed_bound = geometry.piece.curve.speed_bound()
+    turn_bound = float(np.max(np.abs(table[2])))
+    if speed_bound > 0.0:
+        caps.append(limits.v_max / speed_bound)
+    if turn_bound > 1e-12:
+        caps.append(limits.w_max / turn_bound)
+    phi_cap = min(caps)
+    floor = max(phi_i, phi_f)
+    if floor > phi_cap * (1 + 1e-9):
+        raise InfeasibleTimingError("end speeds too high")
+
+    def timed(phi_m: float) -> Optional[TimedPiece]:
+        try:
+            law = reference_law(opts, phi_i, phi_f, phi_m)
+        except InfeasibleTimingError:
+            return None
+        return TimedPiece(geometry, law, v_start, v_end, phi_m)
+
+    def ok(piece: Optional[TimedPiece]) -> bool:
+        return piece is not None and reference_within(piece, table, limits)
+
+    best = timed(phi_cap)
+    if best is not None and ok(best):
+        return best
+    lo, hi = floor, phi_cap
+    found: Optional[TimedPiece] = None
+    low_piece = timed(max(lo, 1e-9))
+    if ok(low_piece):
+        found = low_piece
+    else:
+        for frac in np.linspace(0.05, 1.0, 20):
+            cand = timed(lo + frac * (hi - lo))
+            if ok(cand):
+                found = cand
+                break
+        if found is None:
+            raise InfeasibleTimingError("no law meets the limits")
+    assert found is not None
+    lo = found.phi_max
+    for _ in range(40):
+        if hi - lo <= RATE_TOLERANCE * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        cand = timed(mid)
+        if cand is not None and ok(cand):
+            found, lo = cand, mid
+        else:
+            hi = mid
+    return found
+
+
+# -- random material ----------------------------------------------------------------------------
+
+
+def random_pieces(rng: np.random.Generator, count: int) -> list[PathPiece]:
+    """Arcs (R 0.5-2 m, 0.1-3 rad, both senses of motion) and segments (0.05-3 m)."""
+    out = []
+    for k in range(count):
+        start = np.array([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-math.pi, math.pi)])
+        sign = 1.0 if rng.uniform() < 0.7 else -1.0
+        if k % 3 == 0:
+            out.append(PathPiece(PieceKind.STRAIGHT, start, sign * float(rng.uniform(0.05, 3.0))))
+        else:
+            radius = float(rng.uniform(0.5, 2.0))
+            kind = PieceKind.LEFT if k % 2 else PieceKind.RIGHT
+            out.append(PathPiece(kind, start, sign * radius * float(rng.uniform(0.1, 3.0)),
+                                 radius))
+    return out
+
+
+def random_curves(seed: int, count: int) -> Iterator[CurvePiece]:
+    rng = np.random.default_rng(seed)
+    for k, piece in enumerate(random_pieces(rng, count)):
+        approximation = Approximation.FOUR_POINTS if k % 2 else Approximation.SIX_POINTS
+        yield from approximate_piece(piece, approximation)
+
+
+def law_key(piece: TimedPiece) -> tuple[float, ...]:
+    """Everything a caller reads from a timed piece (the law's coefficients give the duration,
+    the profile and the cut times)."""
+    coefficients = [v for pc in piece.law.pieces for v in (pc.s0, pc.s1, pc.c0, pc.c1, pc.c2,
+                                                            pc.c3)]
+    return (piece.duration, piece.phi_max, piece.v_start, piece.v_end, *coefficients)
+
+
+def random_laws(rng: np.random.Generator, count: int) -> list[TimeLaw]:
+    laws = []
+    for k in range(count):
+        phi_m = float(rng.uniform(0.05, 3.0))
+        phi_i, phi_f = (float(v) for v in rng.uniform(0.0, phi_m, 2) * (rng.uniform(size=2) < 0.7))
+        options = TimingOptions(law=list(TimingLaw)[k % 3])
+        try:
+            laws.append(law_of(options, phi_i, phi_f, phi_m))
+        except InfeasibleTimingError:
+            continue
+    return laws
+
+
+# -- the fast paths against the reference -------------------------------------------------------
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 4, 5, 6])
+def test_grid_derivatives_equal_the_bernstein_evaluation(degree: int) -> None:
+    rng = np.random.default_rng(degree)
+    t = np.linspace(0.0, 1.0, TABLE_SIZE)
+    for _ in range(5):
+        curve = BezierCurve(rng.uniform(-3, 3, (degree + 1, 2)))
+        for order in (1, 2, 3):
+            assert np.array_equal(curve.derivative_on_grid(TABLE_SIZE, order),
+                                  curve.derivative(t, order))
+
+
+def test_rate_tables_and_end_rates_equal_the_reference() -> None:
+    for curve in random_curves(11, 40):
+        geometry = CurveGeometry(curve)
+        reference = reference_rate_table(geometry)
+        for mine, theirs in zip(geometry.rate_table, reference, strict=True):
+            assert np.array_equal(mine, theirs)
+        lin, _, _, _ = geometry.rates(np.array([0.0, 1.0]))
+        assert geometry.end_linear_rates == (float(lin[0]), float(lin[1]))
+    turn = TurnGeometry(np.zeros(3), 1.0)
+    assert turn.end_linear_rates == (0.0, 0.0)
+
+
+def test_rate_interpolation_equals_np_interp() -> None:
+    rng = np.random.default_rng(5)
+    grid = np.linspace(0.0, 1.0, TABLE_SIZE)
+    for curve in random_curves(12, 20):
+        geometry = CurveGeometry(curve)
+        table = geometry.rate_table
+        phi = np.concatenate([
+            rng.uniform(0.0, 1.0, 3000), grid, np.nextafter(grid, 2.0),
+            np.nextafter(grid, -1.0), [-1e-3, -1e-300, 0.0, 1.0, 1.0 + 1e-15, 1.2, 0.5],
+        ]).reshape(2, -1)  # (M, S) like the checks
+        mine = interpolate_rates(RateInterpolation.of(table), phi)
+        for k in range(4):
+            assert np.array_equal(mine[k], np.interp(phi, table[0], table[k + 1]))
+
+
+def test_batched_law_evaluation_equals_time_law_evaluate() -> None:
+    rng = np.random.default_rng(6)
+    laws = random_laws(rng, 60)
+    # a law cut by restricted() may end inside a piece; a gap between pieces takes the
+    # one-by-one path
+    laws.append(laws[1].restricted(0.6 * laws[1].duration, 0.9))
+    gap = TimeLaw((CubicPiece(0.0, 1.0, 0.0, 0.5, 0.0, 0.0), CubicPiece(1.5, 2.0, 0.5, 0.5, 0, 0)))
+    for batch in (laws, laws[:1], laws[-3:], [*laws[:3], gap]):
+        phi, d1, d2 = evaluate_laws(batch, SAMPLES)
+        for row, law in enumerate(batch):
+            expected = law.evaluate(np.linspace(0.0, law.duration, SAMPLES))
+            assert np.array_equal(phi[row], expected[0])
+            assert np.array_equal(d1[row], expected[1])
+            assert np.array_equal(d2[row], expected[2])
+
+
+def test_batched_limit_checks_equal_one_check_per_law() -> None:
+    rng = np.random.default_rng(7)
+    verdicts = []
+    for curve in random_curves(13, 30):
+        geometry = CurveGeometry(curve)
+        table = reference_rate_table(geometry)
+        # rates around the convex-hull cap, where the verdicts change
+        cap = HILARE2.v_max / curve.curve.speed_bound()
+        laws = [law for law in random_laws(rng, 12)]
+        laws += [spline_law(0.0, 0.0, cap * f, 0.5, 0.05) for f in np.linspace(0.1, 1.0, 8)]
+        laws += [polynomial_law(0.0, 0.0, cap * f) for f in np.linspace(0.1, 1.0, 8)]
+        batch = laws_within(geometry, laws, HILARE2)
+        for law, verdict in zip(laws, batch, strict=True):
+            expected = reference_within(TimedPiece(geometry, law, 0.0, 0.0, 1.0), table, HILARE2)
+            assert bool(verdict) == expected
+            verdicts.append(expected)
+    assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
+
+
+def test_cubic_law_equals_the_plain_bisection() -> None:
+    rng = np.random.default_rng(8)
+    cases = [(0.0, 0.0, 1.0), (1.0, 0.0, 1.0), (0.0, 1.0, 1.0), (1.0, 1.0, 1.0), (0.3, 0.3, 0.3),
+             (0.2, 0.9, 1.0), (1e-9, 0.0, 1e-9), (0.5, 0.5, 0.5 * (1 + 1e-10))]
+    for _ in range(3000):
+        phi_m = float(rng.uniform(1e-3, 10.0))
+        phi_i, phi_f = (float(v) for v in rng.uniform(0.0, phi_m, 2))
+        mode = int(rng.integers(5))
+        cases.append([(phi_i, phi_f, phi_m), (0.0, phi_f, phi_m), (phi_i, 0.0, phi_m),
+                      (phi_m, phi_f, phi_m), (phi_i, phi_m, phi_m)][mode])
+    outcomes = set()
+    for phi_i, phi_f, phi_m in cases:
+        try:
+            expected: object = reference_polynomial_law(phi_i, phi_f, phi_m).pieces
+        except InfeasibleTimingError:
+            expected = "infeasible"
+        try:
+            mine: object = polynomial_law(phi_i, phi_f, phi_m).pieces
+        except InfeasibleTimingError:
+            mine = "infeasible"
+        assert mine == expected, (phi_i, phi_f, phi_m)
+        outcomes.add(expected == "infeasible")
+    assert outcomes == {True, False}
+
+
+@pytest.mark.parametrize("law", list(TimingLaw))
+def test_parameterize_equals_the_reference_search(law: TimingLaw) -> None:
+    rng = np.random.default_rng(9)
+    options = TimingOptions(law=law)
+    outcomes = []
+    for curve in random_curves(14, 45):
+        for v_start, v_end in ((float(rng.uniform(0.0, 0.3)), 0.0),
+                               (float(rng.uniform(0.0, 0.3)), float(rng.uniform(0.0, 0.3))),
+                               (0.0, 0.0)):
+            try:
+                expected: object = law_key(reference_parameterize(
+                    CurveGeometry(curve), v_start, v_end, HILARE2, options))
+            except InfeasibleTimingError:
+                expected = "infeasible"
+            try:
+                mine: object = law_key(parameterize(CurveGeometry(curve), v_start, v_end,
+                                                    HILARE2, options))
+            except InfeasibleTimingError:
+                mine = "infeasible"
+            assert mine == expected, (curve.source, v_start, v_end)
+            outcomes.append(expected)
+    assert "infeasible" in outcomes and len(set(map(str, outcomes))) > 50
+
+
+def test_max_end_speed_and_the_profile_are_unchanged() -> None:
+    rng = np.random.default_rng(10)
+    for curve in list(random_curves(15, 12)):
+        v_start = float(rng.uniform(0.0, 0.25))
+        options = TimingOptions()
+        top = max_end_speed(CurveGeometry(curve), v_start, HILARE2, options)
+        # the reference reaches the same end speed, and the law respects the limits
+        if top > 0.0:
+            ref = reference_parameterize(CurveGeometry(curve), v_start, top, HILARE2, options)
+            mine = parameterize(CurveGeometry(curve), v_start, top, HILARE2, options)
+            assert law_key(mine) == law_key(ref)
+            profile = mine.profile(2001)
+            assert np.max(np.abs(profile.v)) <= HILARE2.v_max * (1 + 1e-6)
+            assert np.max(np.abs(profile.w)) <= HILARE2.w_max * (1 + 1e-3)
+
+
+def test_a_controller_step_is_unchanged_on_the_t73_path() -> None:
+    """The committed part of the T7.3 path (look-ahead, cut, stop continuation) keeps its
+    durations and end speeds (values measured before the fast paths)."""
+    cur = np.zeros(3)
+    path = []
+    for kind, length in [(PieceKind.STRAIGHT, 3.0), (PieceKind.LEFT, math.pi / 2),
+                         (PieceKind.STRAIGHT, 2.0), (PieceKind.RIGHT, -math.pi / 3),
+                         (PieceKind.STRAIGHT, -1.0)]:
+        piece = PathPiece(kind, cur, length, 1.0 if kind is not PieceKind.STRAIGHT else math.inf)
+        path.append(piece)
+        cur = piece.end
+    controller = ExecutionController(ControllerParams(KinematicLimits(0.5, 0.6, 1.0, 0.6)))
+    commit = controller.step(path, 0.0).commit
+    assert commit is not None
+    got = [(t.duration, t.v_start, t.v_end) for t in (*commit.nominal, *commit.stop)]
+    assert got == T73_FIRST_COMMIT
+
+
+T73_FIRST_COMMIT = [(1.0497762342940251, 0.0, 0.3475967724801228),
+                    (0.7503834384541744, 0.3475967724801228, 0.0)]
+"""Nominal part and stop continuation of the first commit, measured before the fast paths."""
+
+
+def reference_time_at(law: TimeLaw, phi: float) -> float:
+    lo, hi = 0.0, law.duration
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if float(law.evaluate(np.array([mid]))[0][0]) < phi:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def test_time_at_and_phi_at_equal_the_array_evaluation() -> None:
+    rng = np.random.default_rng(16)
+    laws = random_laws(rng, 30)
+    laws += [law.restricted(0.7 * law.duration, 0.8) for law in laws[:5]]
+    for law in laws:
+        for s in [*rng.uniform(-0.1, 1.1, 20) * law.duration, 0.0, law.duration]:
+            assert law.phi_at(float(s)) == float(law.evaluate(np.array([s]))[0][0])
+        for phi in rng.uniform(0.0, 1.0, 5):
+            assert law.time_at(float(phi)) == reference_time_at(law, float(phi))
+
+
+def test_a_remembered_timing_is_the_computed_one() -> None:
+    rng = np.random.default_rng(17)
+    options = TimingOptions(law=TimingLaw.POLYNOMIAL)
+    raised = 0
+    for curve in random_curves(18, 10):
+        geometry = CurveGeometry(curve)
+        for v_start, v_end in [(float(v), 0.0) for v in rng.uniform(0.0, 0.4, 3)] * 2:
+            try:
+                mine: object = law_key(parameterize(geometry, v_start, v_end, HILARE2, options))
+            except InfeasibleTimingError:
+                mine, raised = "infeasible", raised + 1
+            try:
+                fresh: object = law_key(parameterize(CurveGeometry(curve), v_start, v_end,
+                                                     HILARE2, options))
+            except InfeasibleTimingError:
+                fresh = "infeasible"
+            assert mine == fresh
+        # other limits or options are other questions
+        slow = KinematicLimits(0.1, 0.2, 0.1, 0.2)
+        assert (parameterize(geometry, 0.0, 0.0, slow, options).duration
+                > parameterize(geometry, 0.0, 0.0, HILARE2, options).duration)
+    assert raised > 0
