@@ -582,8 +582,10 @@ class BubbleBand:
     def update(self) -> BubbleBandReport:
         """One band period (digest §2.10): forces, damped move, safety, deletion, insertion.
 
-        Three batched metric calls per period (forces; distances after the move; insertion)
-        plus one free-radius call.
+        Batched metric calls per period: the forces' distance differences (along barycentre
+        paths kept from the last update when the centres are still its own), the paths after
+        the move (the safety check; their skip pairs are kept), insertion when needed, and
+        one free-radius call.
         """
         p = self.params
         if self.status is BubbleBandStatus.BLOCKED:

@@ -59,6 +59,8 @@ d_cs that screens the others (the exact search then runs on the survivors only).
 class MetricPaths:
     """Shortest paths of N configuration pairs in a metric, kept for later interpolation.
 
+    The arrays are those given to :meth:`BubbleMetric.shortest_paths` (not copied).
+
     Attributes:
         start, goal: (N, 3) the pairs.
         length: (N,) their distances [m] (what :meth:`BubbleMetric.distance` gives).
