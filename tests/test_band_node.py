@@ -19,6 +19,8 @@ from rclpy.parameter import Parameter
 from hilare.genom.client import ModuleClient
 from hilare.genom.module import ConfigError
 from hilare.genom.poster import STREAM_QOS, PosterReader
+from hilare.models.geometry import Pose2D
+from hilare.models.robot import load_profile
 from hilare.testing import RosHarness
 from hilare.viz.conversions import band_bubbles
 from hilare_band.node import (
@@ -27,6 +29,7 @@ from hilare_band.node import (
     path_from_msg,
     path_to_msg,
     segments_to_odom,
+    virtual_scan_to_odom,
 )
 from hilare_msgs.action import BandBuild, BandRun, Stop
 from hilare_msgs.msg import BandState, RobotPosition, Segment2D, Segments, SimTruth
@@ -70,6 +73,22 @@ def test_sensor_segments_go_to_odom_and_bad_rows_are_dropped() -> None:
     assert np.allclose(obstacles.starts[1], [1.0, 4.0])
 
 
+def test_a_virtual_scan_goes_to_odom_at_the_pose_it_was_computed_at() -> None:
+    laser = load_profile("hilare2").laser
+    angles = laser.angles()
+    # a wall across the beams 2 m ahead of the laser, seen by the beams within ±10°
+    ranges = np.where(np.abs(angles) <= math.radians(10.0), 2.0 / np.cos(angles), math.inf)
+    obstacles = virtual_scan_to_odom(ranges, Pose2D(1.0, 2.0, math.pi / 2), laser)
+    assert len(obstacles) >= 1
+    ends = np.concatenate([obstacles.starts, obstacles.ends])
+    # robot at (1, 2) facing +y: the wall, mount.x + 2 m ahead of the axle, is at odom y
+    wall_y = 2.0 + laser.mount.x + 2.0
+    assert np.allclose(ends[:, 1], wall_y, atol=1e-6)
+    assert np.ptp(ends[:, 0]) > 0.6  # it spans the lit beams
+    with pytest.raises(ValueError, match="virtual ranges for"):
+        virtual_scan_to_odom(ranges[:10], Pose2D(0.0, 0.0, 0.0), laser)
+
+
 def test_band_reports_are_numbered_in_module_9() -> None:
     assert BandReports.NO_FEASIBLE_BAND.code >> 16 == 9
     assert BandReports.BLOCKED.code >> 16 == 9
@@ -108,11 +127,23 @@ def test_an_unknown_metric_stops_the_node_with_a_message() -> None:
 
 @pytest.mark.scenario  # about 60 s of simulated time, 80-100 s of wall time each
 @pytest.mark.timeout(400)
-@pytest.mark.parametrize("name", ["band_room_box", "band_crate_across"])
+@pytest.mark.parametrize("name", ["band_room_box", "band_crate_across", "band_t57_corridor"])
 def test_band_deforms_round_an_unknown_box_on_the_path_and_reaches_the_goal(name: str) -> None:
     result = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
     assert result.passed, result.report()
     assert result.steps[0].report == "OK"
+
+
+@pytest.mark.scenario  # 150 s of simulated time, 80-200 s of wall time
+@pytest.mark.timeout(400)
+@pytest.mark.xfail(strict=True, reason=(
+    "the band, fed the known partitions through US_VIR's virtual rays as well, deforms round "
+    "the box and brings the robot to the goal (0.004 m off, clearance 0.691 m, the controller "
+    "DONE from 82.5 s) but the run never replies: no OK by the 150 s timeout; without US_VIR "
+    "(band_t57_corridor) it ends OK at 67 s. Not traced yet"))
+def test_band_with_the_known_map_through_us_vir_reaches_the_goal() -> None:
+    result = run_scenario(load_scenario(SCENARIOS / "band_t57_corridor_us_vir.yaml"))
+    assert result.passed, result.report()
 
 
 @pytest.mark.timeout(200)

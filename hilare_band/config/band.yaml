@@ -23,6 +23,7 @@
     sensor_timeout: 0.5          # [s]
     use_laser: true
     use_us: true
+    use_us_vir: false            # known map through US_VIR's virtual echoes (needs us_vir)
     obstacle_memory: 1.0         # perceived obstacles kept [s]
     obstacle_period: 0.1         # band obstacles renewed at most this often [s] (0.25: BLOCKED)
     path_period: 0.5             # /band/path written this often [s]

@@ -23,19 +23,21 @@ from typing import Any, Optional
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
+from sensor_msgs.msg import LaserScan
 
 from hilare.genom.activity import Activity
 from hilare.genom.client import ExecHandle, ModuleClient
 from hilare.genom.config import ModuleConfig, param
 from hilare.genom.module import GenomModule
-from hilare.genom.poster import PosterReader
+from hilare.genom.poster import STREAM_QOS, PosterReader
 from hilare.genom.reports import Report, ReportCatalog, numbered
 from hilare.genom.runtime import run_node
 from hilare.genom.states import ActivityState
 from hilare.loco.driver import LocoDriver
 from hilare.models.geometry import Pose2D
 from hilare.models.kinematics import KinematicLimits
-from hilare.models.robot import RobotProfile, load_profile
+from hilare.models.robot import LaserSpec, RobotProfile, load_profile
+from hilare.models.segmentation import segment_scan
 from hilare_band.bubble_band import BubbleBand, BubbleBandParams, BubbleBandStatus
 from hilare_band.elastic_band import InfeasibleBandError
 from hilare_band.execution import (
@@ -57,6 +59,8 @@ from hilare_msgs.srv import BandSetParameters
 
 S = ActivityState
 MOTIONS = frozenset({"build", "run", "stop"})
+POSITIONS_KEPT = 50
+"""Recent /loco/position messages kept to find the one a virtual scan was computed at."""
 MAX_CONTROLLER_LOOPS = 100
 """Steps 1-14 of §7.3 loop until enough is committed; a bound keeps a codel short."""
 
@@ -114,6 +118,9 @@ class BandConfig(ModuleConfig):
     sensor_timeout: float = param(0.5, "older segments stop the robot [s]", min=0.05, max=5.0)
     use_laser: bool = param(True, "deform against what /laser/segments shows")
     use_us: bool = param(True, "deform against what /us/segments shows")
+    use_us_vir: bool = param(False, "deform against the known map too, through US_VIR's "
+                             "laser-type virtual rays (/us_vir/scan: needs the us_vir module "
+                             "with laser_rays: true)")
     us_faces: str = param("left,rear,right", "robot faces whose sonar segments are used (as "
                           "in Avoid: a front face fit can join the ends of a passage into a "
                           "wall across it; the laser covers the front)")
@@ -179,6 +186,30 @@ def segments_to_odom(msg: Segments, labels: Optional[set[str]] = None) -> Obstac
     return ObstacleSet.from_segments(starts, ends)
 
 
+def virtual_scan_to_odom(ranges: Any, robot: Pose2D, laser: LaserSpec) -> ObstacleSet:
+    """US_VIR's laser-type virtual scan, computed at ``robot``, as segments and points in odom.
+
+    The exact virtual rays, not the virtual sonar echoes: an echo's point lies on the sonar's
+    axis at the nearest range in its cone, so a wall seen at the cone's edge puts a point in free
+    space (a bubble facing such points ended BLOCKED in band_t57_corridor). The scan is
+    segmented like a real one to keep the band's obstacle count low.
+
+    Raises:
+        ValueError: the ranges do not match the laser's beams.
+    """
+    r = np.asarray(ranges, dtype=np.float64)
+    angles = laser.angles()
+    if r.shape != angles.shape:
+        raise ValueError(f"{r.size} virtual ranges for {angles.size} beams")
+    result = segment_scan(angles, r)
+    frame = robot.compose(laser.mount)
+    seg = result.segments.reshape(-1, 2)
+    seg = frame.transform_points(seg).reshape(-1, 4) if seg.size else np.zeros((0, 4))
+    pts = frame.transform_points(result.points) if result.points.size else np.zeros((0, 2))
+    return ObstacleSet.from_segments(np.concatenate([seg[:, :2], pts]),
+                                     np.concatenate([seg[:, 2:], pts]))
+
+
 # ----------------------------------------------------------------- the module
 class BandModule(GenomModule[BandConfig]):
     """Bubble band between a planner and Loco."""
@@ -195,17 +226,21 @@ class BandModule(GenomModule[BandConfig]):
         self.gains = parse_gains(self.config.tracking_gains)
         self.band: Optional[BubbleBand] = None
         self.rejected_measures = 0
-        self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
-                                                                     RobotPosition)
-        self.sensors: dict[str, PosterReader[Segments]] = {
+        self.position: PosterReader[RobotPosition] = self.add_reader(
+            "/loco/position", RobotPosition, on_update=self._recent_positions_append)
+        self.recent_positions: deque[RobotPosition] = deque(maxlen=POSITIONS_KEPT)
+        self.sensors: dict[str, PosterReader[Any]] = {
             "laser": self.add_reader("/laser/segments", Segments,
                                      on_update=lambda m: self._remember("laser", m)),
             "us": self.add_reader("/us/segments", Segments,
                                   on_update=lambda m: self._remember("us", m)),
+            "us_vir": PosterReader(self, "/us_vir/scan", LaserScan, qos=STREAM_QOS,
+                                   on_update=lambda m: self._remember("us_vir", m),
+                                   callback_group=self._control_group),
         }
         self.memory: dict[str, deque[tuple[float, ObstacleSet]]] = {
-            "laser": deque(), "us": deque()}
-        self._last_acquired: dict[str, float] = {"laser": -math.inf, "us": -math.inf}
+            name: deque() for name in self.sensors}
+        self._last_acquired: dict[str, float] = {name: -math.inf for name in self.sensors}
         self._obstacles_changed = False
         self._next_obstacles = -math.inf
         self._next_path = -math.inf
@@ -273,26 +308,50 @@ class BandModule(GenomModule[BandConfig]):
         return self.update_config(**{n: x for n, x in values.items() if x > 0.0})
 
     # ----------------------------------------------------------------- perception
-    def _remember(self, name: str, msg: Segments) -> None:
+    def _remember(self, name: str, msg: Any) -> None:
         """A new acquisition of a sensor (Laser re-expresses the same one every period: only
         its first copy is kept, in odom)."""
-        acquired = msg.acquired.sec + 1e-9 * msg.acquired.nanosec
+        stamp = msg.header.stamp if name == "us_vir" else msg.acquired
+        acquired = stamp.sec + 1e-9 * stamp.nanosec
         if acquired <= self._last_acquired[name]:
             return
         self._last_acquired[name] = acquired
         labels = ({f.strip() for f in self.config.us_faces.split(",")} if name == "us"
                   else None)
         try:
-            obstacles = segments_to_odom(msg, labels)
-        except ValueError:
+            if name == "us_vir":
+                obstacles = virtual_scan_to_odom(msg.ranges, self._position_at(stamp),
+                                                 self.robot.laser)
+            else:
+                obstacles = segments_to_odom(msg, labels)
+        except ValueError as exc:
             self.rejected_measures += 1
+            self.get_logger().warning(f"{self.sensors[name].topic} rejected: {exc}",
+                                      throttle_duration_sec=5.0)
             return
-        self.rejected_measures += int(msg.rejected_measures)
+        if name != "us_vir":
+            self.rejected_measures += int(msg.rejected_measures)
         memory = self.memory[name]
         memory.append((acquired, obstacles))
         while memory and memory[0][0] < acquired - self.config.obstacle_memory:
             memory.popleft()
         self._obstacles_changed = True
+
+    def _recent_positions_append(self, msg: RobotPosition) -> None:
+        self.recent_positions.append(msg)
+
+    def _position_at(self, stamp: Any) -> Pose2D:
+        """The position US_VIR computed a virtual scan at: it dates the scan with the stamp of
+        the /loco/position it used.
+
+        Raises:
+            ValueError: no recent position has that stamp.
+        """
+        for msg in reversed(self.recent_positions):
+            if (msg.header.stamp.sec, msg.header.stamp.nanosec) == (stamp.sec, stamp.nanosec):
+                return Pose2D(msg.x, msg.y, msg.theta)
+        raise ValueError(f"no /loco/position stamped {stamp.sec}.{stamp.nanosec:09d} among "
+                         f"the last {len(self.recent_positions)}")
 
     def perceived(self) -> ObstacleSet:
         """Every obstacle remembered from the sensors in use, in odom."""
