@@ -572,8 +572,10 @@ _PADDING_PIECE = (math.inf, 0.0, 0.0, 0.0, 0.0)
 """s0, c0..c3 of a piece that no sample selects (it starts at +inf)."""
 
 
-def _evaluate_laws(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...]:
-    """φ, φ', φ'' (M, count) of M laws, each at ``linspace(0, duration, count)``.
+def _evaluate_laws(laws: Sequence[TimeLaw], count: int,
+                   stride: int = 1) -> tuple[FloatArray, ...]:
+    """φ, φ', φ'' (M, K) of M laws, each at ``linspace(0, duration, count)[::stride]``
+    (``stride`` must divide count − 1, so the last sample is kept).
 
     Row by row the same samples and the same arithmetic as :meth:`TimeLaw.evaluate` (hence
     the same values), in one pass of array operations instead of one per law and piece. The
@@ -588,7 +590,7 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...
         pieces = law.pieces
         for k, pc in enumerate(pieces):
             if k and pc.s0 != pieces[k - 1].s1:
-                return _evaluate_laws_one_by_one(laws, count)
+                return _evaluate_laws_one_by_one(laws, count, stride)
             flat += (pc.s0, pc.c0, pc.c1, pc.c2, pc.c3)
         flat += _PADDING_PIECE * (width - len(pieces))
         durations_list.append(pieces[-1].s1)
@@ -597,7 +599,7 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...
     # np.linspace(0, duration, count) row by row (its arithmetic: k·(duration/(count − 1)),
     # the last sample set to the duration); every sample lies in [0, duration], so the
     # clipping of evaluate() changes nothing
-    s = np.arange(count, dtype=np.float64) * (durations / (count - 1))[:, None]
+    s = np.arange(0, count, stride, dtype=np.float64) * (durations / (count - 1))[:, None]
     s[:, -1] = durations
     if width == 1:
         # one piece per law (the cubic): its coefficients broadcast along the row
@@ -607,8 +609,8 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...
             s >= coefficients[1::width, 0, None])
         for k in range(2, width):
             index += s >= coefficients[k::width, 0, None]
-        # np.take: much faster than fancy indexing, and contiguous results
-        s0, c0, c1, c2, c3 = (np.take(column, index) for column in coefficients.T)
+        # np.take: much faster than fancy indexing; by quantity, so each is contiguous
+        s0, c0, c1, c2, c3 = np.take(coefficients.T, index, axis=1)
     tau = s - s0
     twice_c2 = 2.0 * c2
     phi = c0 + tau * (c1 + tau * (c2 + tau * c3))
@@ -617,8 +619,9 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...
     return phi, d1, d2
 
 
-def _evaluate_laws_one_by_one(laws: Sequence[TimeLaw], count: int) -> tuple[FloatArray, ...]:
-    values = [law.evaluate(np.linspace(0.0, law.duration, count)) for law in laws]
+def _evaluate_laws_one_by_one(laws: Sequence[TimeLaw], count: int,
+                              stride: int = 1) -> tuple[FloatArray, ...]:
+    values = [law.evaluate(np.linspace(0.0, law.duration, count)[::stride]) for law in laws]
     phi, d1, d2 = (np.array([v[k] for v in values]) for k in range(3))
     return phi, d1, d2
 
@@ -632,7 +635,7 @@ class RateInterpolation:
             slopes to the next node; column 0 (φ < 0) and the last one (φ >= 1) are the end
             values with zero slopes, columns 1..TABLE_SIZE − 1 the grid intervals (stored
             by quantity so that each one gathered is a contiguous array).
-        values: (TABLE_SIZE, 4) the rates at the nodes (for the np.interp fallback).
+        values: (4, TABLE_SIZE) the rates at the nodes (for the np.interp fallback).
         t: (TABLE_SIZE,) the nodes.
     """
 
@@ -644,16 +647,15 @@ class RateInterpolation:
     def of(cls, table: tuple[FloatArray, ...]) -> RateInterpolation:
         """From ``(t, |dP/dt|, dθ/dt, d|dP/dt|/dt, d²θ/dt²)`` on the uniform grid."""
         t = table[0]
-        values = np.column_stack(table[1:])
-        # np.interp's slopes: (y[j+1] − y[j]) / (x[j+1] − x[j])
-        slopes = (values[1:] - values[:-1]) / (t[1:] - t[:-1])[:, None]
-        flat = np.zeros((1, 4))
-        rows = np.vstack([
-            np.hstack([t[:1, None], values[:1], flat]),
-            np.hstack([t[:-1, None], values[:-1], slopes]),
-            np.hstack([t[-1:, None], values[-1:], flat]),
-        ])
-        return cls(np.ascontiguousarray(rows.T), values, t)
+        values = np.array(table[1:])
+        rows = np.zeros((9, TABLE_SIZE + 1))
+        rows[0, 1:] = t
+        rows[1:5, 1:] = values
+        rows[:5, 0] = rows[:5, 1]  # below the grid: the first node's values, zero slope
+        # np.interp's slopes: (y[j+1] − y[j]) / (x[j+1] − x[j]); the last column keeps the
+        # last node's values with zero slope
+        rows[5:, 1:-1] = (values[:, 1:] - values[:, :-1]) / (t[1:] - t[:-1])
+        return cls(rows, values, t)
 
 
 def interpolate_rates(table: RateInterpolation, phi: FloatArray) -> FloatArray:
@@ -670,19 +672,19 @@ def interpolate_rates(table: RateInterpolation, phi: FloatArray) -> FloatArray:
     rows = np.take(table.rows, row_index, axis=1)  # (9, ...)
     out = rows[5:] * (phi - rows[0]) + rows[1:5]
     if np.isnan(out).any():  # np.interp retries from the right node; not worth copying
-        out = np.stack([np.interp(phi, table.t, table.values[:, k]) for k in range(4)])
+        out = np.stack([np.interp(phi, table.t, table.values[k]) for k in range(4)])
     return out
 
 
 def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
-                 slack: float = 1e-6) -> FloatArray:
+                 slack: float = 1e-6, stride: int = 1) -> FloatArray:
     """For each law, whether its sampled profile on ``geometry`` respects the four limits.
 
     The verdicts of one check per law, computed at once: the searches of :func:`parameterize`
     ask about several candidate laws per step. v = |B'|φ', ω = Ω φ', a = d|B'|/dt φ'² + |B'|φ''
     and α = dΩ/dt φ'² + Ω φ'' (Ω = κ|B'|), with the rates interpolated from the table.
     """
-    phi, d1, d2 = _evaluate_laws(laws, SAMPLES)
+    phi, d1, d2 = _evaluate_laws(laws, SAMPLES, stride)
     rates = interpolate_rates(geometry.rate_interpolation, phi)  # |B'|, Ω, d|B'|/dt, dΩ/dt
     moving = rates[:2]
     profile = np.empty(rates.shape)
@@ -696,6 +698,9 @@ def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike
 
 SCAN_FRACTIONS = np.linspace(0.05, 1.0, 20)
 """Where :func:`parameterize` looks for a first feasible φ_m between the floor and the cap."""
+
+PRESCREEN_STRIDE = 8
+"""Every 8th sample (21 of the 161, both ends included) for the prescreen of a scan."""
 
 BISECTION_LEVELS = 3
 """Bisection steps resolved per batch: all 2^levels − 1 midpoints they may visit."""
@@ -728,12 +733,13 @@ class _LawSearch:
     """The candidate laws of one :func:`parameterize` call, checked in batches."""
 
     def __init__(self, geometry: Geometry, limits: LimitsLike, options: TimingOptions,
-                 phi_i: float, phi_f: float) -> None:
+                 phi_i: float, phi_f: float, phi_cap: float) -> None:
         self.geometry = geometry
         self.limits = limits
         self.options = options
         self.phi_i = phi_i
         self.phi_f = phi_f
+        self.phi_cap = phi_cap
 
     def law(self, phi_m: float) -> Optional[TimeLaw]:
         """The law for ``phi_m``, None when the law cannot meet the end rates."""
@@ -742,29 +748,46 @@ class _LawSearch:
         except InfeasibleTimingError:
             return None
 
-    def feasible(self, phi_ms: Sequence[float]) -> list[Optional[TimeLaw]]:
-        """Per candidate φ_m, its law if it exists and respects the limits, else None."""
-        laws = [self.law(phi_m) for phi_m in phi_ms]
-        built = [law for law in laws if law is not None]
-        if not built:
-            return laws
-        verdicts = iter(_laws_within(self.geometry, built, self.limits).tolist())
-        return [law if law is not None and next(verdicts) else None for law in laws]
+    def check(self, laws: Sequence[Optional[TimeLaw]],
+              prescreen: bool = False) -> list[Optional[TimeLaw]]:
+        """Each law if it exists and respects the limits, else None.
 
-    def first_feasible(self, phi_ms: Sequence[float]) -> Optional[tuple[int, TimeLaw]]:
-        """The first candidate (in order) that is feasible, and its law."""
-        for index, law in enumerate(self.feasible(phi_ms)):
+        ``prescreen``: for laws expected to fail, check every ``PRESCREEN_STRIDE``-th sample
+        first and the full profile only for those that pass (the same verdicts: a violation
+        among those samples is one among all).
+        """
+        pending = [k for k, law in enumerate(laws) if law is not None]
+        for stride in (PRESCREEN_STRIDE, 1) if prescreen else (1,):
+            if not pending:
+                break
+            batch = [law for k in pending if (law := laws[k]) is not None]
+            verdicts = _laws_within(self.geometry, batch, self.limits, stride=stride)
+            pending = [k for k, ok in zip(pending, verdicts.tolist(), strict=True) if ok]
+        passed = set(pending)
+        return [law if k in passed else None for k, law in enumerate(laws)]
+
+    def feasible(self, phi_ms: Sequence[float],
+                 prescreen: bool = False) -> list[Optional[TimeLaw]]:
+        """Per candidate φ_m, its law if it exists and respects the limits, else None."""
+        return self.check([self.law(phi_m) for phi_m in phi_ms], prescreen)
+
+    def first_feasible(self, phi_ms: Sequence[float],
+                       prescreen: bool = False) -> Optional[tuple[float, TimeLaw]]:
+        """The first candidate (in order) that is feasible and its law."""
+        for phi_m, law in zip(phi_ms, self.feasible(phi_ms, prescreen), strict=True):
             if law is not None:
-                return index, law
+                return phi_m, law
         return None
 
-    def bisect(self, lo: float, hi: float, law: TimeLaw) -> tuple[float, TimeLaw]:
-        """The bisection of φ_m in [lo, hi] (lo feasible with ``law``) to ``RATE_TOLERANCE``.
+    def bisect(self, lo: float, law: TimeLaw) -> tuple[float, TimeLaw]:
+        """The bisection of φ_m in [lo, φ_cap] (lo feasible with ``law``) to
+        ``RATE_TOLERANCE``.
 
         Each batch holds the midpoints of the next ``BISECTION_LEVELS`` steps down both
         branches, so the walk takes exactly the steps (and floating-point midpoints) of a
         one-check-per-step bisection.
         """
+        hi = self.phi_cap
         steps = 0
         while steps < BISECTION_STEPS and not hi - lo <= RATE_TOLERANCE * hi:
             tree = _bisection_tree(lo, hi, min(BISECTION_LEVELS, BISECTION_STEPS - steps))
@@ -845,28 +868,34 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
             f"end speeds {v_start:.3g}, {v_end:.3g} m/s exceed what the piece allows "
             f"(φ_m = {phi_cap:.4g})"
         )
-    search = _LawSearch(geometry, limits, opts, phi_i, phi_f)
+    search = _LawSearch(geometry, limits, opts, phi_i, phi_f, phi_cap)
     lo, hi = floor, phi_cap
-    # the fastest law, and the slowest one in the same batch (needed whenever the fastest
-    # fails, which is most of the time)
+    # the fastest law; failing that the slowest; failing that a scan upwards (slower is not
+    # always easier: the end rates must still be met)
     slowest = max(lo, 1e-9)
-    fastest_law, slowest_law = search.feasible([phi_cap, slowest])
-    if fastest_law is not None:
-        return TimedPiece(geometry, fastest_law, v_start, v_end, phi_cap)
-    if slowest_law is not None:
-        start, start_law = slowest, slowest_law
+    scan = [lo + frac * (hi - lo) for frac in SCAN_FRACTIONS]
+    slowest_law = search.law(slowest)
+    # the fastest fails most of the time: the next candidate shares its batch (from rest, the
+    # cubic has no law at φ_m = 1e-9; then the next is the scan's first)
+    scan_checked = 1 if slowest_law is None else 0
+    head = search.check([search.law(phi_cap), slowest_law,
+                         *(search.law(phi_m) for phi_m in scan[:scan_checked])])
+    first: Optional[tuple[float, TimeLaw]] = None
+    if head[0] is not None:
+        return TimedPiece(geometry, head[0], v_start, v_end, phi_cap)
+    if head[1] is not None:
+        first = slowest, head[1]
+    elif scan_checked and head[2] is not None:
+        first = scan[0], head[2]
     else:
-        # slower is not always easier (the end rates must still be met): scan upwards, in
-        # one batch (when the slowest fails, the scan mostly fails throughout)
-        scan = [lo + frac * (hi - lo) for frac in SCAN_FRACTIONS]
-        first = search.first_feasible(scan)
-        if first is None:
-            raise InfeasibleTimingError(
-                f"no {opts.law.value} law meets the limits from {v_start:.3g} to "
-                f"{v_end:.3g} m/s on this piece"
-            )
-        start, start_law = scan[first[0]], first[1]
-    phi_m, law = search.bisect(start, hi, start_law)
+        # the rest of the scan, which then mostly fails throughout: screened on a subset
+        first = search.first_feasible(scan[scan_checked:], prescreen=True)
+    if first is None:
+        raise InfeasibleTimingError(
+            f"no {opts.law.value} law meets the limits from {v_start:.3g} to "
+            f"{v_end:.3g} m/s on this piece"
+        )
+    phi_m, law = search.bisect(*first)
     return TimedPiece(geometry, law, v_start, v_end, phi_m)
 
 
