@@ -41,7 +41,7 @@ import numpy as np
 
 from hilare.models.geometry import FloatArray
 from hilare.models.kinematics import LimitsLike
-from hilare_band.bezier import Approximation, BezierCurve, CurvePiece, approximate_piece
+from hilare_band.bezier import Approximation, CurvePiece, approximate_piece
 from hilare_band.pieces import (
     PathPiece,
     PieceKind,
@@ -84,9 +84,7 @@ def geometries_of(
 def _reversed(geometry: Geometry) -> Geometry:
     """The same geometry run backwards in time (for the backward speed pass)."""
     if isinstance(geometry, CurveGeometry):
-        c = geometry.piece
-        return CurveGeometry(CurvePiece(BezierCurve(c.curve.points[::-1].copy()), c.direction,
-                                        c.source))
+        return geometry.backwards
     return geometry
 
 
@@ -317,6 +315,7 @@ class ExecutionController:
         # braking without a cruise share: the 2-spline stops from v within (4/3)·v²/a_m,
         # inside the (3/2)·v²/a_m of the length rule
         self._stop_timing = TimingOptions(TimingLaw.SPLINE2, 0.0, params.timing.degenerate_b)
+        self._step_geometries: dict[int, tuple[PathPiece, list[Geometry]]] = {}
 
     def restart(self, s_c: float) -> None:
         """Start again from rest at execution time ``s_c`` (after a stop)."""
@@ -325,12 +324,26 @@ class ExecutionController:
         self.done = False
 
     def _geometries(self, piece: PathPiece) -> list[Geometry]:
-        p = self.params
-        return geometries_of(piece, p.approximation, p.max_arc_angle)
+        """The geometries of a piece of this step's path, built once per step: the look-ahead,
+        the timing and the stop continuation ask about the same pieces, and a geometry keeps
+        its rate tables and timings (:func:`parameterize`)."""
+        known = self._step_geometries.get(id(piece))
+        if known is None:
+            p = self.params
+            # the piece is kept with its geometries, so its id stays its own during the step
+            known = piece, geometries_of(piece, p.approximation, p.max_arc_angle)
+            self._step_geometries[id(piece)] = known
+        return known[1]
 
     def step(self, pieces: Sequence[PathPiece], s_c: float) -> ControllerOutput:
         """One iteration of the main loop (steps 1-13) given the band's path and the
         command's current execution time ``s_c``."""
+        try:
+            return self._step(pieces, s_c)
+        finally:
+            self._step_geometries.clear()
+
+    def _step(self, pieces: Sequence[PathPiece], s_c: float) -> ControllerOutput:
         p = self.params
         lim = p.limits
         pieces = straighten_small_turns(

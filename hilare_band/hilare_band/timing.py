@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike
 
 from hilare.models.geometry import FloatArray
 from hilare.models.kinematics import LimitsLike
-from hilare_band.bezier import CurvePiece
+from hilare_band.bezier import BezierCurve, CurvePiece
 
 SAMPLES = 161
 """Samples of a profile when checking the limits."""
@@ -177,6 +177,14 @@ class CurveGeometry:
     def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
         """:func:`parameterize`'s answers on this geometry (filled as they are computed)."""
         return {}
+
+    @cached_property
+    def backwards(self) -> CurveGeometry:
+        """The same curve run backwards in time (control points reversed), built once: the
+        backward speed passes of the execution controller ask about it repeatedly."""
+        c = self.piece
+        return CurveGeometry(CurvePiece(BezierCurve(c.curve.points[::-1].copy()), c.direction,
+                                        c.source))
 
     @cached_property
     def end_linear_rates(self) -> tuple[float, float]:

@@ -19,7 +19,7 @@ from hilare.models.kinematics import KinematicLimits
 from hilare.models.robot import load_profile
 from hilare_band.bezier import Approximation, BezierCurve, CurvePiece, approximate_piece
 from hilare_band.execution import ControllerParams, ExecutionController
-from hilare_band.pieces import PathPiece, PieceKind
+from hilare_band.pieces import PathPiece, PieceKind, advance_pieces
 from hilare_band.timing import (
     SAMPLES,
     TABLE_SIZE,
@@ -360,9 +360,9 @@ def test_max_end_speed_and_the_profile_are_unchanged() -> None:
             assert np.max(np.abs(profile.w)) <= HILARE2.w_max * (1 + 1e-3)
 
 
-def test_a_controller_step_is_unchanged_on_the_t73_path() -> None:
-    """The committed part of the T7.3 path (look-ahead, cut, stop continuation) keeps its
-    durations and end speeds (values measured before the fast paths)."""
+def test_the_controller_run_is_unchanged_on_the_t73_path() -> None:
+    """Every commit of the T7.3 path, from rest to the end (look-ahead, cuts, stop
+    continuations, the cusp): durations and end speeds measured before the fast paths."""
     cur = np.zeros(3)
     path = []
     for kind, length in [(PieceKind.STRAIGHT, 3.0), (PieceKind.LEFT, math.pi / 2),
@@ -372,15 +372,37 @@ def test_a_controller_step_is_unchanged_on_the_t73_path() -> None:
         path.append(piece)
         cur = piece.end
     controller = ExecutionController(ControllerParams(KinematicLimits(0.5, 0.6, 1.0, 0.6)))
-    commit = controller.step(path, 0.0).commit
-    assert commit is not None
-    got = [(t.duration, t.v_start, t.v_end) for t in (*commit.nominal, *commit.stop)]
-    assert got == T73_FIRST_COMMIT
+    got: list[object] = []
+    for _ in range(40):
+        out = controller.step(path, controller.s_i)
+        if out.commit is None:
+            got.append(out.state.value)
+            break
+        got.append(tuple((t.duration, t.v_end) for t in (*out.commit.nominal, *out.commit.stop)))
+        path = advance_pieces(path, out.advance)
+    assert got == T73_COMMITS
 
 
-T73_FIRST_COMMIT = [(1.0497762342940251, 0.0, 0.3475967724801228),
-                    (0.7503834384541744, 0.3475967724801228, 0.0)]
-"""Nominal part and stop continuation of the first commit, measured before the fast paths."""
+T73_COMMITS: list[object] = [
+    ((1.0497762342940251, 0.3475967724801228), (0.7503834384541744, 0.0)),
+    ((0.49953402993207763, 0.44504192784098784), (0.9612884323045802, 0.0)),
+    ((0.6174823018135267, 0.4999542484673974), (1.0973184998908931, 0.0)),
+    ((0.7498665411851759, 0.5), (1.0975609756097569, 0.0)),
+    ((0.7499999999999998, 0.5), (1.0975609756097564, 0.0)),
+    ((0.75, 0.49999999999999994), (1.0975609756097549, 0.0)),
+    ((0.7499999999999998, 0.5), (1.0975609756097564, 0.0)),
+    ((1.7263931960253882, 0.27968750000000003), (7.286822683882748, 0.0)),
+    ((5.4174138692560385, 0.34921875), (0.7540738403493158, 0.0)),
+    ((0.45943572106306585, 0.49182976626507774), (1.0610662994808697, 0.0)),
+    ((0.726438555238436, 0.5), (1.0975609756097564, 0.0)),
+    ((0.75, 0.49999999999999994), (1.0975609756097549, 0.0)),
+    ((2.523933199659703, 0.0),),
+    ((4.3523838546271385, 0.3109375000000001), (0.6713483598848776, 0.0)),
+    ((0.47198736144038567, 0.459381103515625), (0.9910956206441275, 0.0)),
+    ((2.0204555115677714, 0.0),),
+    'done',
+]
+"""(duration, end speed) of the nominal part and stop continuation of each commit."""
 
 
 def reference_time_at(law: TimeLaw, phi: float) -> float:
