@@ -587,9 +587,9 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int,
 
     Row by row the same samples and the same arithmetic as :meth:`TimeLaw.evaluate` (hence
     the same values), in one pass of array operations instead of one per law and piece. The
-    laws built by this module have pieces that follow each other (each starts where the
-    previous one ends), so a sample belongs to the last piece starting at or before it; a
-    law of another shape is evaluated on its own.
+    laws built by this module have pieces that follow each other from s = 0 (each starts
+    where the previous one ends), so a sample belongs to the last piece starting at or before
+    it; a law of another shape is evaluated on its own.
     """
     width = max(len(law.pieces) for law in laws)
     flat: list[float] = []
@@ -597,7 +597,7 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int,
     for law in laws:
         pieces = law.pieces
         for k, pc in enumerate(pieces):
-            if k and pc.s0 != pieces[k - 1].s1:
+            if pc.s0 != (pieces[k - 1].s1 if k else 0.0):
                 return _evaluate_laws_one_by_one(laws, count, stride)
             flat += (pc.s0, pc.c0, pc.c1, pc.c2, pc.c3)
         flat += _PADDING_PIECE * (width - len(pieces))

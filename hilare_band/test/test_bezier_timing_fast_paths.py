@@ -267,7 +267,8 @@ def test_batched_law_evaluation_equals_time_law_evaluate() -> None:
     # one-by-one path
     laws.append(laws[1].restricted(0.6 * laws[1].duration, 0.9))
     gap = TimeLaw((CubicPiece(0.0, 1.0, 0.0, 0.5, 0.0, 0.0), CubicPiece(1.5, 2.0, 0.5, 0.5, 0, 0)))
-    for batch in (laws, laws[:1], laws[-3:], [*laws[:3], gap]):
+    late = TimeLaw((CubicPiece(0.5, 2.0, 0.0, 0.5, 0.0, 0.0),))
+    for batch in (laws, laws[:1], laws[-3:], [*laws[:3], gap], [late, *laws[:2]]):
         phi, d1, d2 = evaluate_laws(batch, SAMPLES)
         for row, law in enumerate(batch):
             expected = law.evaluate(np.linspace(0.0, law.duration, SAMPLES))
@@ -284,7 +285,7 @@ def test_batched_limit_checks_equal_one_check_per_law() -> None:
         table = reference_rate_table(geometry)
         # rates around the convex-hull cap, where the verdicts change
         cap = HILARE2.v_max / curve.curve.speed_bound()
-        laws = [law for law in random_laws(rng, 12)]
+        laws = random_laws(rng, 12)
         laws += [spline_law(0.0, 0.0, cap * f, 0.5, 0.05) for f in np.linspace(0.1, 1.0, 8)]
         laws += [polynomial_law(0.0, 0.0, cap * f) for f in np.linspace(0.1, 1.0, 8)]
         batch = laws_within(geometry, laws, HILARE2)
