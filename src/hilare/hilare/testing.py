@@ -7,10 +7,12 @@ ROS state; isolation from other processes comes from :func:`isolate_ros_environm
 
 from __future__ import annotations
 
+import fcntl
 import os
 import random
+import tempfile
 from collections.abc import Callable, Sequence
-from typing import Any, Optional, TypeVar
+from typing import IO, Any, Optional, TypeVar
 
 import rclpy
 from rclpy.context import Context
@@ -25,13 +27,42 @@ NodeT = TypeVar("NodeT", bound=Node)
 DEFAULT_TIMEOUT = 10.0
 
 
+_DOMAIN_LOCKS: list[IO[str]] = []
+"""Lock files of the domain ids this process reserved, held open until it exits."""
+
+
+def reserve_domain_id(exclude: Sequence[int] = (), rng: Optional[random.Random] = None) -> int:
+    """A ROS_DOMAIN_ID no other process on this machine has reserved, reserved for this one.
+
+    Two test runs at once (two terminals, parallel helpers) that drew the same random id
+    discovered each other's nodes: a goal of one interrupted the other's. Each candidate id
+    has a lock file in the temporary directory; the first one this process can lock is kept
+    (the lock is released when the process exits). Child processes started with the id share
+    it through their parent's lock.
+    """
+    rng = rng or random.Random(os.getpid())
+    candidates = [d for d in range(1, 102) if d not in exclude]  # 1..101: valid on Linux
+    rng.shuffle(candidates)
+    for domain in candidates:
+        path = os.path.join(tempfile.gettempdir(), f"hilare-ros-domain-{domain}.lock")
+        handle = open(path, "a")  # noqa: SIM115 - held open on purpose
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _DOMAIN_LOCKS.append(handle)
+        return domain
+    return candidates[0]  # every id taken: share one rather than fail
+
+
 def isolate_ros_environment(seed: Optional[int] = None) -> int:
     """Pick a ROS_DOMAIN_ID for this process (unless one is set by the caller through
     HILARE_TEST_DOMAIN_ID) and restrict discovery to this machine. Returns the domain id."""
     chosen = os.environ.get("HILARE_TEST_DOMAIN_ID")
     if chosen is None:
-        rng = random.Random(seed if seed is not None else os.getpid())
-        chosen = str(rng.randint(1, 101))  # 0..101 are valid on Linux for any participant count
+        chosen = str(reserve_domain_id(
+            rng=random.Random(seed if seed is not None else os.getpid())))
     os.environ["ROS_DOMAIN_ID"] = chosen
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_STATIC_PEERS", None)
@@ -42,7 +73,7 @@ def fresh_domain_id() -> int:
     """A ROS_DOMAIN_ID other than this process's: for a run whose nodes must not discover
     anything this process made before (DDS remembers departed participants for a while)."""
     current = int(os.environ.get("ROS_DOMAIN_ID", "0"))
-    return random.Random().choice([d for d in range(1, 102) if d != current])
+    return reserve_domain_id(exclude=(current,), rng=random.Random())
 
 
 class RosHarness:
