@@ -11,6 +11,7 @@ when the run starts), so the same script gives the same run on a quiet or a load
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterable
 from typing import Any, Optional, TypeVar
 
@@ -61,6 +62,10 @@ class InProcessSim:
         self.spinner = QuiescentSpinner(self.harness.executor)
         self.idle_steps = 0
         """Steps after which no callback could run, so the executor was not spun."""
+        self.pace: Optional[float] = None
+        """When set, simulated time runs at most this many times faster than the wall clock
+        (1.0: real time). Pacing only waits between steps: the run itself is unchanged."""
+        self._pace_anchor: Optional[tuple[float, float, float]] = None
 
     @property
     def context(self) -> Any:
@@ -106,6 +111,18 @@ class InProcessSim:
                 self.spin_idle()
             else:
                 self.idle_steps += 1
+            if self.pace is not None:
+                self._wait_for_the_wall_clock(self.pace)
+
+    def _wait_for_the_wall_clock(self, factor: float) -> None:
+        now = time.monotonic()
+        if self._pace_anchor is None or self._pace_anchor[2] != factor:
+            self._pace_anchor = (now, self.time, factor)
+            return
+        wall0, sim0, _ = self._pace_anchor
+        ahead = (self.time - sim0) / factor - (now - wall0)
+        if ahead > 0.0:
+            time.sleep(ahead)
 
     def run_for(self, seconds: float) -> None:
         """Advance by ``seconds`` of simulated time."""

@@ -3,11 +3,14 @@
 ``hilare scenario run FILE`` parses the file (:mod:`hilare_sim.scenario_spec`), starts the
 simulator and the modules in one process on simulated time, sends the script's requests,
 checks every expectation and prints a report; the exit code is non-zero on any failure.
+A mission (a file with ``phases``) is played phase after phase, each checked on its own part
+of the run, and ends with a summary table per phase (``hilare mission``).
 """
 
 from __future__ import annotations
 
 import importlib
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -44,7 +47,14 @@ from hilare_msgs.msg import (
 from hilare_sbc.node import SbcModule
 from hilare_sim.inprocess import InProcessSim
 from hilare_sim.processes import DEFAULT_REALTIME_FACTOR, ProcessRuntime
-from hilare_sim.scenario_spec import Scenario, ScenarioError, Step, module_parameters
+from hilare_sim.scenario_spec import (
+    Expectations,
+    Phase,
+    Scenario,
+    ScenarioError,
+    Step,
+    module_parameters,
+)
 
 MODULES: dict[str, type[GenomModule[Any]]] = {
     "loco": LocoModule, "us": UsModule, "laser": LaserModule, "us_vir": UsVirModule,
@@ -84,6 +94,41 @@ class Check:
 
 
 @dataclass
+class PhaseResult:
+    """What one phase of a mission gave, measured on the ground truth of its time span."""
+
+    phase: Phase
+    steps: list[StepOutcome] = field(default_factory=list)
+    checks: list[Check] = field(default_factory=list)
+    started: float = 0.0
+    ended: float = 0.0
+    distance: float = 0.0
+    """Path length of the robot's true position [m]."""
+    min_clearance: float = math.inf
+    collisions: int = 0
+
+    @property
+    def passed(self) -> bool:
+        return all(s.ok for s in self.steps) and all(c.ok for c in self.checks)
+
+    @property
+    def report(self) -> str:
+        """The final report of the phase's last request (the one that decides it)."""
+        requests = [s for s in self.steps if s.report not in ("-", "sent")]
+        return requests[-1].report if requests else "-"
+
+    def why(self) -> str:
+        """One line: why the phase failed (empty when it passed)."""
+        for step in self.steps:
+            if not step.ok:
+                return f"{step.label}: {step.report}{' - ' + step.detail if step.detail else ''}"
+        for check in self.checks:
+            if not check.ok:
+                return f"{check.name}: {check.detail}"
+        return ""
+
+
+@dataclass
 class ScenarioResult:
     """Everything a run established."""
 
@@ -95,25 +140,52 @@ class ScenarioResult:
     recording: Optional[str] = None
     recording_error: Optional[str] = None
     """Why the recording stopped early (a full disk); the run itself went on."""
+    phases: list[PhaseResult] = field(default_factory=list)
 
     @property
     def passed(self) -> bool:
-        """Every step and every check succeeded."""
-        return all(s.ok for s in self.steps) and all(c.ok for c in self.checks)
+        """Every step and every check succeeded, the phases' too."""
+        return (all(s.ok for s in self.steps) and all(c.ok for c in self.checks)
+                and all(p.passed for p in self.phases))
+
+    def summary(self) -> str:
+        """The table per phase of a mission: report, time, distance, clearance, collisions;
+        a failed phase says why in one line."""
+        head = ("phase", "report", "time [s]", "distance [m]", "min clearance [m]",
+                "collisions", "result")
+        rows = [(p.phase.name, p.report, f"{p.ended - p.started:.1f}", f"{p.distance:.2f}",
+                 f"{p.min_clearance:.3f}" if math.isfinite(p.min_clearance) else "-",
+                 str(p.collisions), "ok" if p.passed else "FAILED") for p in self.phases]
+        widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+        lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip()
+                 for row in [head, tuple("-" * w for w in widths), *rows]]
+        lines += [f"{p.phase.name} failed: {p.why()}" for p in self.phases if not p.passed]
+        return "\n".join(lines)
 
     def report(self) -> str:
         """A readable report."""
         lines = [f"scenario {self.scenario.name} ({self.scenario.source})"]
         if self.scenario.description:
             lines.append(f"  {self.scenario.description}")
-        lines.append("  steps:")
-        for s in self.steps:
-            mark = "ok " if s.ok else "FAIL"
-            lines.append(f"    [{mark}] t={s.started:7.2f}..{s.ended:7.2f} s  {s.label}: "
-                         f"{s.report}{' - ' + s.detail if s.detail else ''}")
-        lines.append("  expectations:")
-        for c in self.checks:
-            lines.append(f"    [{'ok ' if c.ok else 'FAIL'}] {c.name}: {c.detail}")
+        groups = ([(f"phase {p.phase.name}", p.steps, p.checks) for p in self.phases]
+                  if self.phases else [("", self.steps, [])])
+        for title, steps, checks in groups:
+            indent = "    " if title else "  "
+            if title:
+                lines.append(f"  {title}:")
+            lines.append(f"{indent}steps:")
+            for s in steps:
+                mark = "ok " if s.ok else "FAIL"
+                lines.append(f"{indent}  [{mark}] t={s.started:7.2f}..{s.ended:7.2f} s  "
+                             f"{s.label}: {s.report}{' - ' + s.detail if s.detail else ''}")
+            if checks:
+                lines.append(f"{indent}expectations:")
+                lines.extend(f"{indent}  [{'ok ' if c.ok else 'FAIL'}] {c.name}: {c.detail}"
+                             for c in checks)
+        if self.checks or not self.phases:
+            lines.append("  expectations" + (" (whole run):" if self.phases else ":"))
+            for c in self.checks:
+                lines.append(f"    [{'ok ' if c.ok else 'FAIL'}] {c.name}: {c.detail}")
         factor = self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
         if self.recording:
             lines.append(f"  recorded to {self.recording}")
@@ -163,9 +235,11 @@ def _coerce(msg_type: Any, args: dict[str, Any]) -> Any:
 class _Recorder:
     """Ground truth and poster activity during the run."""
 
-    def __init__(self, executive: Node, posters: tuple[str, ...]) -> None:
+    def __init__(self, executive: Node, posters: tuple[str, ...],
+                 progress: Optional[Callable[[SimTruth], None]] = None) -> None:
         self.truth: list[SimTruth] = []
         self.min_clearance = math.inf
+        self.progress = progress
         self.readers = {
             topic: PosterReader(executive, topic, POSTER_TYPES[topic])
             for topic in posters if topic in POSTER_TYPES
@@ -176,6 +250,8 @@ class _Recorder:
     def _truth(self, msg: SimTruth) -> None:
         self.truth.append(msg)
         self.min_clearance = min(self.min_clearance, msg.clearance)
+        if self.progress is not None:
+            self.progress(msg)
 
 
 class ScenarioRuntime(Protocol):
@@ -207,10 +283,11 @@ class ScenarioRuntime(Protocol):
 class InProcessRuntime:
     """The simulator and the modules in this process, stepped together."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, pace: Optional[float] = None) -> None:
         x, y, theta = scenario.start
         self.run = InProcessSim(world=scenario.world, profile=scenario.profile, start_x=x,
                                 start_y=y, start_theta=theta, seed=scenario.seed)
+        self.run.pace = pace
         self.executive = self.run.executive
         self.modules: dict[str, GenomModule[Any]] = {}
         for name in scenario.modules:
@@ -258,25 +335,36 @@ def _start_viz(runtime: ScenarioRuntime, scenario: Scenario) -> None:
 
 def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = None,
                  processes: bool = False, realtime_factor: float = DEFAULT_REALTIME_FACTOR,
-                 record: Optional[str] = None) -> ScenarioResult:
+                 record: Optional[str] = None, realtime: bool = False,
+                 progress_every: Optional[float] = None) -> ScenarioResult:
     """Run ``scenario`` (in process, or with each node in its own process at most
     ``realtime_factor`` times faster than real time) and check it; ``record`` names a new
-    directory to record every topic into (rosbag2-style MCAP, simulated time)."""
+    directory to record every topic into (rosbag2-style MCAP, simulated time).
+
+    ``realtime``: simulated time follows the wall clock (in process, the stepping is paced;
+    the run is the same as in fast mode, only slower). ``progress_every``: print a line on the
+    robot's state every so many seconds of simulated time."""
     say = printer or (lambda _line: None)
     result = ScenarioResult(scenario)
     began = time.monotonic()
     runtime: ScenarioRuntime
     if processes:
-        runtime = ProcessRuntime(scenario, realtime_factor)
+        runtime = ProcessRuntime(scenario, 1.0 if realtime else realtime_factor)
     else:
-        runtime = InProcessRuntime(scenario)
+        runtime = InProcessRuntime(scenario, pace=1.0 if realtime else None)
+    current = {"phase": ""}
+    progress = None
+    if progress_every is not None and printer is not None:
+        progress = _progress_printer(printer, progress_every, current)
     bag: Optional[Recorder] = None
     try:
         if record is not None:
             _start_viz(runtime, scenario)
             bag = Recorder(runtime.executive, record, discovery_period=RECORD_DISCOVERY)
         clients = {name: ModuleClient(runtime.executive, name) for name in scenario.modules}
-        recorder = _Recorder(runtime.executive, scenario.expect.posters_written)
+        posters = {*scenario.expect.posters_written,
+                   *(t for p in scenario.phases for t in p.expect.posters_written)}
+        recorder = _Recorder(runtime.executive, tuple(sorted(posters)), progress)
         try:
             runtime.wait_wall(lambda: _prepare_clients(scenario, runtime, clients),
                               DISCOVERY_TIMEOUT, "the modules' servers")
@@ -285,19 +373,71 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
         runtime.run_for(0.2)  # first sensor data and positions
         script_start = runtime.time
         handles: dict[str, ExecHandle] = {}
-        for step in scenario.script:
-            outcome = _play(step, runtime, clients, handles)
-            result.steps.append(outcome)
-            say(f"  t={outcome.ended:7.2f} s  {outcome.label}: {outcome.report}")
+        for number, phase in enumerate(scenario.phases, start=1):
+            current["phase"] = f"phase {number}/{len(scenario.phases)} {phase.name}"
+            say(f"{current['phase']}: {phase.description or phase.name}")
+            played = _play_phase(phase, runtime, clients, handles, recorder, say)
+            result.phases.append(played)
+            result.steps.extend(played.steps)
+            say(f"  {phase.name}: {'ok' if played.passed else 'FAILED'} "
+                f"({played.report}, {played.ended - played.started:.1f} s)")
+        if not scenario.phases:
+            for step in scenario.script:
+                outcome = _play(step, runtime, clients, handles)
+                result.steps.append(outcome)
+                say(f"  t={outcome.ended:7.2f} s  {outcome.label}: {outcome.report}")
         runtime.run_for(0.2)
         result.sim_time = runtime.time
-        result.checks = _check(scenario, runtime.time - script_start, recorder)
+        result.checks = _check(scenario.expect, runtime.time - script_start, recorder.truth,
+                               None, recorder)
     finally:
         if bag is not None:
             bag.close()
             result.recording, result.recording_error = bag.directory, bag.error
         runtime.close()
         result.wall_time = time.monotonic() - began
+    return result
+
+
+def _progress_printer(printer: Callable[[str], None], every: float, current: dict[str, str]
+                      ) -> Callable[[SimTruth], None]:
+    """A /sim/truth listener printing the robot's state every ``every`` s of simulated time."""
+    due = {"t": 0.0}
+
+    def show(msg: SimTruth) -> None:
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        if t + 1e-9 < due["t"]:
+            return
+        due["t"] = t + every
+        where = f"[{current['phase']}] " if current["phase"] else ""
+        printer(f"    t={t:7.1f} s  {where}robot ({msg.x:.2f}, {msg.y:.2f}, {msg.theta:+.2f}) "
+                f"{msg.v:.2f} m/s, clearance {msg.clearance:.2f} m"
+                + (f", {msg.collisions} collision(s)" if msg.collisions else ""))
+
+    return show
+
+
+def _play_phase(phase: Phase, runtime: ScenarioRuntime, clients: dict[str, ModuleClient],
+                handles: dict[str, ExecHandle], recorder: _Recorder,
+                say: Callable[[str], None]) -> PhaseResult:
+    """Play one phase and check it on the ground truth received while it ran."""
+    first = len(recorder.truth)
+    before = recorder.truth[-1] if recorder.truth else None
+    result = PhaseResult(phase, started=runtime.time)
+    for step in phase.script:
+        outcome = _play(step, runtime, clients, handles)
+        result.steps.append(outcome)
+        say(f"  t={outcome.ended:7.2f} s  {outcome.label}: {outcome.report}")
+    result.ended = runtime.time
+    window = recorder.truth[first:]
+    track = ([before] if before is not None else []) + window
+    result.distance = float(sum(math.hypot(b.x - a.x, b.y - a.y)
+                                for a, b in itertools.pairwise(track)))
+    result.min_clearance = min((m.clearance for m in window), default=math.inf)
+    result.collisions = (window[-1].collisions - (before.collisions if before else 0)
+                         if window else 0)
+    result.checks = _check(phase.expect, result.ended - result.started, window, before,
+                           recorder)
     return result
 
 
@@ -364,19 +504,22 @@ def _verdict(step: Step, name: str, message: str, started: float, ended: float) 
     return StepOutcome(step.label(), ok, name, detail, started, ended)
 
 
-def _check(scenario: Scenario, script_time: float, rec: _Recorder) -> list[Check]:
-    exp = scenario.expect
+def _check(exp: Expectations, script_time: float, window: list[SimTruth],
+           before: Optional[SimTruth], rec: _Recorder) -> list[Check]:
+    """``exp`` on the ground truth ``window`` (a phase's, or the whole run's); ``before``: the
+    last sample before it, whose collision count the window's is counted from."""
     checks: list[Check] = []
-    truth = rec.truth[-1] if rec.truth else None
+    truth = window[-1] if window else before
     if exp.time_max is not None:
         checks.append(Check("time", script_time <= exp.time_max,
                             f"script took {script_time:.2f} s (max {exp.time_max:g} s)"))
-    collisions = truth.collisions if truth else 0
+    collisions = (truth.collisions if truth else 0) - (before.collisions if before else 0)
     if exp.no_collision:
         checks.append(Check("no collision", collisions == 0, f"{collisions} collision(s)"))
     if exp.min_clearance is not None:
-        checks.append(Check("clearance", rec.min_clearance >= exp.min_clearance,
-                            f"min {rec.min_clearance:.3f} m (at least {exp.min_clearance:g} m)"))
+        clearance = min((m.clearance for m in window), default=math.inf)
+        checks.append(Check("clearance", clearance >= exp.min_clearance,
+                            f"min {clearance:.3f} m (at least {exp.min_clearance:g} m)"))
     if exp.end_pose is not None:
         if truth is None:
             checks.append(Check("end pose", False, "no ground truth received"))

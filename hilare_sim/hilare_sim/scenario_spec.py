@@ -26,6 +26,19 @@ modules to run, a script of requests and the expectations::
       odometry_error_min: 0.01              # [m] ... at least (a drifting odometry profile)
       posters_written: [/us/echos, /laser/segments]
 
+A *mission* replaces ``script`` (and the run's ``expect``) by ``phases``, each with its own
+script and expectations, checked on the part of the run the phase took (its time, distance,
+clearance and collisions are reported per phase); a top-level ``expect`` then applies to the
+whole run::
+
+    phases:
+      - name: pilo_avoid
+        description: Pilo with Avoid past an unknown box
+        script: [...]
+        expect: {no_collision: true, end_pose: {x: 9.0, y: 1.0, tolerance: 0.15}}
+      - name: band
+        script: [...]
+
 Errors name the file and the offending entry.
 """
 
@@ -40,7 +53,8 @@ import yaml
 
 KNOWN_MODULES = ("loco", "us", "laser", "us_vir", "avoid", "pilo", "sbc", "band")
 _TOP = {"name", "description", "world", "profile", "start", "map", "seed", "modules",
-        "parameters", "script", "expect"}
+        "parameters", "script", "expect", "phases"}
+_PHASE = {"name", "description", "script", "expect"}
 _STEP = {"module", "request", "args", "wait", "timeout", "expect", "id", "sleep", "join"}
 _EXPECT = {"time_max", "no_collision", "min_clearance", "end_pose", "odometry_error_max",
            "odometry_error_min", "posters_written"}
@@ -105,8 +119,18 @@ class Expectations:
 
 
 @dataclass(frozen=True)
+class Phase:
+    """One part of a mission: a script and what the part of the run it took must satisfy."""
+
+    name: str
+    description: str
+    script: tuple[Step, ...]
+    expect: Expectations
+
+
+@dataclass(frozen=True)
 class Scenario:
-    """A parsed scenario."""
+    """A parsed scenario; ``script`` holds every step, the phases' one after the other."""
 
     name: str
     description: str
@@ -120,6 +144,8 @@ class Scenario:
     script: tuple[Step, ...]
     expect: Expectations
     source: str = "<dict>"
+    phases: tuple[Phase, ...] = ()
+    """Empty for a plain scenario."""
 
 
 def load_scenario(source: Union[str, Path, dict[str, Any]]) -> Scenario:
@@ -160,9 +186,10 @@ def _parse(data: dict[str, Any], origin: str, base: Optional[Path]) -> Scenario:
     if unknown:
         raise ScenarioError(f"{origin}: unknown key(s) {', '.join(sorted(unknown))}; "
                             f"allowed: {', '.join(sorted(_TOP))}")
-    for key in ("world", "script"):
-        if key not in data:
-            raise ScenarioError(f"{origin}: missing key {key!r}")
+    if "world" not in data:
+        raise ScenarioError(f"{origin}: missing key 'world'")
+    if ("script" in data) == ("phases" in data):
+        raise ScenarioError(f"{origin}: give either a script or phases (a mission)")
     start = data.get("start", {}) or {}
     pose = tuple(_number(start.get(k, 0.0), f"{origin}: start.{k}") for k in ("x", "y", "theta"))
     modules = tuple(data.get("modules", ["loco", "us", "laser"]))
@@ -172,14 +199,15 @@ def _parse(data: dict[str, Any], origin: str, base: Optional[Path]) -> Scenario:
     params = data.get("parameters", {}) or {}
     if not isinstance(params, dict) or any(not isinstance(v, dict) for v in params.values()):
         raise ScenarioError(f"{origin}: parameters must map module names to mappings")
-    script = data["script"]
-    if not isinstance(script, list) or not script:
-        raise ScenarioError(f"{origin}: script must be a non-empty list")
-    steps = tuple(_step(item, f"{origin}: script[{i}]", modules) for i, item in enumerate(script))
-    ids = [s.id for s in steps if s.id]
+    phases = _phases(data["phases"], origin, modules) if "phases" in data else ()
+    steps = (tuple(s for phase in phases for s in phase.script) if phases
+             else _script(data["script"], f"{origin}: script", modules))
+    ids: list[str] = []
     for s in steps:
         if s.join and s.join not in ids:
             raise ScenarioError(f"{origin}: join {s.join!r} names no earlier step id")
+        if s.id:
+            ids.append(s.id)
     return Scenario(
         name=str(data.get("name", Path(origin).stem)),
         description=str(data.get("description", "")),
@@ -193,7 +221,37 @@ def _parse(data: dict[str, Any], origin: str, base: Optional[Path]) -> Scenario:
         script=steps,
         expect=_expectations(data.get("expect", {}) or {}, origin),
         source=origin,
+        phases=phases,
     )
+
+
+def _script(script: Any, where: str, modules: tuple[str, ...]) -> tuple[Step, ...]:
+    if not isinstance(script, list) or not script:
+        raise ScenarioError(f"{where} must be a non-empty list")
+    return tuple(_step(item, f"{where}[{i}]", modules) for i, item in enumerate(script))
+
+
+def _phases(data: Any, origin: str, modules: tuple[str, ...]) -> tuple[Phase, ...]:
+    if not isinstance(data, list) or not data:
+        raise ScenarioError(f"{origin}: phases must be a non-empty list")
+    phases: list[Phase] = []
+    for i, item in enumerate(data):
+        where = f"{origin}: phases[{i}]"
+        if not isinstance(item, dict):
+            raise ScenarioError(f"{where} must be a mapping, got {item!r}")
+        unknown = set(item) - _PHASE
+        if unknown:
+            raise ScenarioError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; "
+                                f"allowed: {', '.join(sorted(_PHASE))}")
+        if "script" not in item:
+            raise ScenarioError(f"{where}: missing key 'script'")
+        name = str(item.get("name", f"phase {i + 1}"))
+        if any(p.name == name for p in phases):
+            raise ScenarioError(f"{where}: phase name {name!r} used twice")
+        phases.append(Phase(name=name, description=str(item.get("description", "")),
+                            script=_script(item["script"], f"{where}.script", modules),
+                            expect=_expectations(item.get("expect", {}) or {}, where)))
+    return tuple(phases)
 
 
 def _step(item: Any, where: str, modules: tuple[str, ...]) -> Step:

@@ -50,6 +50,72 @@ def _scenario_run(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _mission(args: argparse.Namespace) -> int:
+    """Run a mission (the default lab mission unless a file is given): progress while it runs,
+    a recording, the summary table per phase and a plot of the run."""
+    import time
+
+    from hilare.testing import isolate_ros_environment
+
+    try:
+        from hilare.recording.recorder import RecordingError
+        from hilare_sim.missions import DEFAULT_MISSION
+        from hilare_sim.scenario import run_scenario
+        from hilare_sim.scenario_spec import ScenarioError, load_scenario
+    except ImportError as exc:
+        print(f"error: missions need the hilare_sim package: {exc}", file=sys.stderr)
+        return 2
+    path = args.file or str(DEFAULT_MISSION)
+    try:
+        mission = load_scenario(path)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not mission.phases:
+        print(f"error: {path} has no phases (run plain scenarios with hilare scenario run)",
+              file=sys.stderr)
+        return 2
+    record = None if args.no_record else (
+        args.record or os.path.join("runs", f"{mission.name}_{time.strftime('%Y%m%d-%H%M%S')}"))
+    if record is not None and os.path.exists(record):
+        print(f"error: {record} exists; give a new --record directory", file=sys.stderr)
+        return 2
+    if record is not None:
+        os.makedirs(os.path.dirname(os.path.abspath(record)), exist_ok=True)
+    isolate_ros_environment()
+    mode = "real time" if args.realtime else "fast mode"
+    where = "each node in its own process" if args.processes else "in one process"
+    print(f"mission {mission.name}: {len(mission.phases)} phases, {mode}, {where}"
+          + (f", recording to {record}" if record else ""))
+    try:
+        result = run_scenario(mission, printer=print, processes=args.processes, record=record,
+                              realtime=args.realtime, progress_every=args.progress)
+    except RecordingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.verbose:
+        print(result.report())
+    print()
+    print(result.summary())
+    factor = result.sim_time / result.wall_time if result.wall_time > 0 else float("inf")
+    print(f"{'PASSED' if result.passed else 'FAILED'}: {result.sim_time:.1f} s of simulated "
+          f"time in {result.wall_time:.1f} s of wall time ({factor:.1f}x)")
+    if result.recording_error:
+        print(f"recording error: {result.recording_error}")
+    if result.recording and not args.no_plot:
+        print(f"recording: {result.recording}")
+        try:
+            from hilare.viz.plot import plot_recording
+            from hilare.viz.run_record import PlotError
+
+            drawn = plot_recording(result.recording,
+                                   os.path.join(result.recording, "mission.png"))
+            print(f"plot: {drawn.output}")
+        except (ImportError, PlotError, ValueError) as exc:
+            print(f"plot: not drawn ({exc})")
+    return 0 if result.passed else 1
+
+
 def _record(args: argparse.Namespace) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -202,6 +268,27 @@ def build_parser() -> argparse.ArgumentParser:
                      help="record every topic of the run into the new directory DIR "
                      "(rosbag2-style MCAP; DIR_<scenario> when several files are given)")
     run.set_defaults(run=_scenario_run)
+    mission = commands.add_parser(
+        "mission", help="run the default mission (or a mission file): every module, phase by "
+        "phase",
+        description="Run a mission: a scenario in phases (Pilo with Avoid, Band, SBC in the "
+        "shipped lab), in fast mode on simulated time unless --realtime. Prints progress, "
+        "records the run, ends with a table per phase (report, time, distance, minimum "
+        "clearance, collisions) and the path of a plot. Exit code 1 when a phase fails.")
+    mission.add_argument("file", nargs="?", help="mission YAML file (default: the lab mission)")
+    mission.add_argument("--realtime", action="store_true",
+                         help="simulated time follows the wall clock")
+    mission.add_argument("--processes", action="store_true",
+                         help="start the simulator and each module in its own process")
+    mission.add_argument("--record", metavar="DIR",
+                         help="recording directory (default: runs/<mission>_<date-time>)")
+    mission.add_argument("--no-record", action="store_true", help="do not record (no plot)")
+    mission.add_argument("--no-plot", action="store_true", help="do not draw the plot")
+    mission.add_argument("--progress", type=float, default=5.0, metavar="S",
+                         help="a progress line every S seconds of simulated time (default 5)")
+    mission.add_argument("-v", "--verbose", action="store_true",
+                         help="print the full report (every step and expectation)")
+    mission.set_defaults(run=_mission)
     bag = commands.add_parser("bag", help="maintenance of recordings")
     bag_commands = bag.add_subparsers(dest="bag_command", required=True, metavar="ACTION")
     reindex = bag_commands.add_parser(
