@@ -7,7 +7,9 @@ at acquisition, and written to ``/laser/segments`` at once: a new obstacle reach
 hop after the scan, not up to a period later. Between scans, every period, the stored
 segments are re-expressed in the current robot frame ([K] annex B.3: the dated poster lets a
 client re-segment only after a fresh acquisition) and written again. Without a scan younger
-than ``max_scan_age`` nothing is written.
+than ``max_scan_age`` nothing is written. A scan with more than ``max_nan_fraction`` NaN ranges
+(invalid measures; out-of-range beams are ±inf by REP-117) is rejected and counted like a
+malformed one: an empty picture from a failing laser would tell Avoid the way is clear.
 """
 
 from __future__ import annotations
@@ -44,6 +46,9 @@ class LaserConfig(ModuleConfig):
     profile: str = param("hilare2", "robot profile (laser mount)", read_only=True)
     max_scan_age: float = param(0.5, "segments of an older scan are not written [s]",
                                 min=0.05, max=10.0)
+    max_nan_fraction: float = param(
+        0.5, "a scan with a larger fraction of NaN ranges is rejected (proposal)", min=0.0,
+        max=1.0)
 
 
 @dataclass
@@ -113,6 +118,14 @@ class LaserModule(GenomModule[LaserConfig]):
                 f"({self.scans_rejected} so far)", throttle_duration_sec=5.0)
             return False
         ranges = np.asarray(msg.ranges, dtype=np.float64)
+        nan_fraction = float(np.count_nonzero(np.isnan(ranges))) / len(ranges)
+        if nan_fraction > self.config.max_nan_fraction:
+            self.scans_rejected += 1
+            self.get_logger().warning(
+                f"scan rejected: {nan_fraction:.0%} of its ranges are NaN (max "
+                f"{self.config.max_nan_fraction:.0%}; {self.scans_rejected} so far)",
+                throttle_duration_sec=5.0)
+            return False
         ranges = np.where((ranges < msg.range_min) | (ranges > msg.range_max), np.nan, ranges)
         result = segment_scan(angles, ranges)
         seg = result.segments.reshape(-1, 2)
