@@ -127,23 +127,12 @@ def test_an_unknown_metric_stops_the_node_with_a_message() -> None:
 
 @pytest.mark.scenario  # about 60 s of simulated time, 80-100 s of wall time each
 @pytest.mark.timeout(400)
-@pytest.mark.parametrize("name", ["band_room_box", "band_crate_across", "band_t57_corridor"])
+@pytest.mark.parametrize("name", ["band_room_box", "band_crate_across", "band_t57_corridor",
+                                  "band_t57_corridor_us_vir"])
 def test_band_deforms_round_an_unknown_box_on_the_path_and_reaches_the_goal(name: str) -> None:
     result = run_scenario(load_scenario(SCENARIOS / f"{name}.yaml"))
     assert result.passed, result.report()
     assert result.steps[0].report == "OK"
-
-
-@pytest.mark.scenario  # 150 s of simulated time, 80-200 s of wall time
-@pytest.mark.timeout(400)
-@pytest.mark.xfail(strict=True, reason=(
-    "the band, fed the known partitions through US_VIR's virtual rays as well, deforms round "
-    "the box and brings the robot to the goal (0.004 m off, clearance 0.691 m, the controller "
-    "DONE from 82.5 s) but the run never replies: no OK by the 150 s timeout; without US_VIR "
-    "(band_t57_corridor) it ends OK at 67 s. Not traced yet"))
-def test_band_with_the_known_map_through_us_vir_reaches_the_goal() -> None:
-    result = run_scenario(load_scenario(SCENARIOS / "band_t57_corridor_us_vir.yaml"))
-    assert result.passed, result.report()
 
 
 @pytest.mark.timeout(200)

@@ -630,6 +630,18 @@ class CommandStage:
         return last.start_time + last.nominal_duration if last is not None else self.s_c
 
 
+
+def execution_finished(controller: ExecutionController, command: CommandStage) -> bool:
+    """The path is executed: the controller has nothing left and no curve will reach the
+    command again.
+
+    Usually the command ends DONE on the controller's final commit. After a stop on a
+    continuation close to the goal, the caller restarts both (the command then waits for a
+    curve ending at rest); the controller, finding no piece left, ends without one, and the
+    command would wait for ever: that is finished too.
+    """
+    return controller.done and command.state in (CommandState.DONE, CommandState.WAITING)
+
 __all__ = [
     "STOP_FACTOR",
     "CommandSample",
@@ -641,6 +653,7 @@ __all__ = [
     "ControllerState",
     "ExecutionController",
     "entry_cap",
+    "execution_finished",
     "geometries_of",
     "stopping_length",
     "time_path",

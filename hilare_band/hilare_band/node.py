@@ -47,6 +47,7 @@ from hilare_band.execution import (
     ControllerParams,
     ControllerState,
     ExecutionController,
+    execution_finished,
 )
 from hilare_band.metrics import BubbleMetric, metric_for_profile
 from hilare_band.obstacles import ObstacleSet
@@ -540,7 +541,7 @@ class BandModule(GenomModule[BandConfig]):
         v, w = self._command_speeds(act, sample, pose)
         self.driver.command(v, w)
         goal = act.data.goal
-        if (command.state is CommandState.DONE and controller.done
+        if (execution_finished(controller, command)
                 and abs(robot.v) < 1e-2 and abs(robot.w) < 1e-2):
             distance = math.hypot(goal[0] - robot.x, goal[1] - robot.y)
             if distance <= act.data.tolerance:

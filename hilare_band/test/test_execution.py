@@ -15,6 +15,7 @@ from hilare_band.execution import (
     ControllerParams,
     ControllerState,
     ExecutionController,
+    execution_finished,
     stopping_length,
     time_path,
     total_duration,
@@ -120,3 +121,22 @@ def test_controller_waits_while_enough_is_committed_and_ends_with_the_path() -> 
         ControllerState.DONE
     with pytest.raises(ValueError, match="commit_margin"):
         ControllerParams(LIMITS, commit_margin=0.0)
+
+
+def test_execution_is_finished_when_a_restart_at_the_goal_finds_nothing_left() -> None:
+    # the node's restart after a stop on a continuation close to the goal: the command waits
+    # for a curve ending at rest, the controller has no piece left and ends without one
+    # (band_t57_corridor_us_vir waited at the goal until its timeout before)
+    commits, _, _, _, command = _run(stall_at=3.0)
+    assert command.state is CommandState.DONE and not commits[-1].final
+    controller = ExecutionController(ControllerParams(LIMITS))
+    controller.step(_t73_path(), 0.0)
+    assert not execution_finished(controller, command)  # a final curve is still to come
+    controller.restart(command.s_c)
+    command.restart()
+    assert controller.step([], command.s_c).state is ControllerState.DONE
+    assert command.state is CommandState.WAITING
+    assert execution_finished(controller, command)
+    executing = CommandStage(np.zeros(3))
+    executing.write(commits[0])
+    assert not execution_finished(ExecutionController(ControllerParams(LIMITS)), executing)
