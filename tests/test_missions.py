@@ -119,3 +119,22 @@ def test_the_mission_command_refuses_a_plain_scenario(
     path.write_text(yaml.safe_dump(data))
     assert hilare_main(["mission", str(path), "--no-record"]) == 2
     assert "has no phases" in capsys.readouterr().err
+
+
+def test_process_cpu_is_read_from_proc() -> None:
+    import os
+    import subprocess
+    import sys
+
+    from hilare_sim.processes import process_cpu_seconds
+
+    before = time.process_time()
+    deadline = time.monotonic() + 0.3
+    while time.monotonic() < deadline:
+        sum(range(1000))
+    used = process_cpu_seconds(os.getpid())
+    assert used is not None and used >= time.process_time() - before
+    assert abs(used - time.process_time()) < 0.1  # /proc counts in clock ticks
+    done = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    assert process_cpu_seconds(int(done.stdout)) is None  # gone

@@ -52,6 +52,17 @@ def executable(name: str) -> Path:
     return path
 
 
+def process_cpu_seconds(pid: int) -> Optional[float]:
+    """User + system CPU time of a running process [s], from ``/proc`` (None elsewhere or
+    when it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    # after the command name: state is field 3, utime and stime fields 14 and 15
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _ros_args(params: dict[str, Any]) -> list[str]:
     args = ["--ros-args"]
     for key, value in params.items():
@@ -67,6 +78,8 @@ class ProcessRuntime:
                  ) -> None:
         x, y, theta = scenario.start
         self.processes: dict[str, subprocess.Popen[str]] = {}
+        self.cpu_seconds: dict[str, float] = {}
+        """CPU time each node's process used, read when the run is closed [s]."""
         self.domain_id = fresh_domain_id()
         env = {**os.environ, "ROS_DOMAIN_ID": str(self.domain_id)}
         sim_params = {"world": scenario.world, "profile": scenario.profile, "start_x": x,
@@ -152,8 +165,11 @@ class ProcessRuntime:
 
     def close(self) -> None:
         """SIGINT every process, then kill what is left; destroy the executive."""
-        for process in self.processes.values():
+        for name, process in self.processes.items():
             if process.poll() is None:
+                used = process_cpu_seconds(process.pid)
+                if used is not None:
+                    self.cpu_seconds[name] = used
                 process.send_signal(signal.SIGINT)
         for process in self.processes.values():
             try:

@@ -141,6 +141,8 @@ class ScenarioResult:
     recording_error: Optional[str] = None
     """Why the recording stopped early (a full disk); the run itself went on."""
     phases: list[PhaseResult] = field(default_factory=list)
+    process_cpu: dict[str, float] = field(default_factory=dict)
+    """CPU seconds of each node's process (``--processes`` runs on Linux), read at the end."""
 
     @property
     def passed(self) -> bool:
@@ -395,6 +397,7 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
             bag.close()
             result.recording, result.recording_error = bag.directory, bag.error
         runtime.close()
+        result.process_cpu = dict(getattr(runtime, "cpu_seconds", {}))
         result.wall_time = time.monotonic() - began
     return result
 

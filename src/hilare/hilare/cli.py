@@ -100,6 +100,10 @@ def _mission(args: argparse.Namespace) -> int:
     factor = result.sim_time / result.wall_time if result.wall_time > 0 else float("inf")
     print(f"{'PASSED' if result.passed else 'FAILED'}: {result.sim_time:.1f} s of simulated "
           f"time in {result.wall_time:.1f} s of wall time ({factor:.1f}x)")
+    if result.process_cpu:
+        print("CPU per process (% of one core per second of simulated time): " + ", ".join(
+            f"{name} {100.0 * cpu / max(result.sim_time, 1e-9):.1f}"
+            for name, cpu in sorted(result.process_cpu.items(), key=lambda kv: -kv[1])))
     if result.recording_error:
         print(f"recording error: {result.recording_error}")
     if result.recording and not args.no_plot:
