@@ -33,6 +33,7 @@ Already covered elsewhere, not repeated here:
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterator
 from typing import Any
 
@@ -177,3 +178,159 @@ def test_a_nan_storm_is_counted_and_the_robot_stops_short_of_the_obstacle(
     runtime.run_until(back.final, 30.0, "the goto back")
     assert back.final.result().report.name == "OK", back.final.result().report
     assert truth[-1].collisions == 0
+
+
+# ---------------------------------------------------------------- the clock jumps back
+class LoopingPlayer:
+    """What ``hilare replay --loop --clock`` does to the modules, on the wall clock: /clock
+    advances 10 ms every 10 ms, /odom follows the commands of /cmd_vel, and :meth:`loop_back`
+    starts the clock over at an earlier time."""
+
+    def __init__(self, harness: Any, start: float) -> None:
+        from geometry_msgs.msg import Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.clock import Clock, ClockType
+        from rclpy.parameter import Parameter
+        from rclpy.qos import QoSProfile
+        from rosgraph_msgs.msg import Clock as ClockMsg
+
+        self.node = harness.node("player", parameter_overrides=[
+            Parameter("use_sim_time", value=True)])
+        self.clock_msg, self.odom_msg = ClockMsg, Odometry
+        self.clock_pub = self.node.create_publisher(ClockMsg, "/clock", QoSProfile(depth=10))
+        self.odom_pub = self.node.create_publisher(Odometry, "/odom", STREAM_QOS)
+        self.commands: list[tuple[float, float]] = []  # (player time, v)
+        self.node.create_subscription(Twist, "/cmd_vel", self._on_cmd, QoSProfile(depth=10))
+        self.t, self.x, self.v = start, 0.0, 0.0
+        self.odometry = True
+        self.node.create_timer(0.01, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_cmd(self, msg: Any) -> None:
+        self.commands.append((self.t, msg.linear.x))
+        self.v = msg.linear.x
+
+    def _tick(self) -> None:
+        from hilare.genom.conversions import seconds_to_time_msg
+
+        self.t += 0.01
+        self.clock_pub.publish(self.clock_msg(clock=seconds_to_time_msg(self.t)))
+        if self.odometry:
+            self.x += self.v * 0.01
+            odom = self.odom_msg()
+            odom.header.stamp = seconds_to_time_msg(self.t)
+            odom.pose.pose.position.x = self.x
+            odom.pose.pose.orientation.w = 1.0
+            odom.twist.twist.linear.x = self.v
+            self.odom_pub.publish(odom)
+
+    def loop_back(self, to: float, odometry: bool) -> None:
+        self.t, self.odometry = to, odometry
+
+
+@pytest.mark.timeout(120)
+def test_a_backward_clock_jump_stops_a_motion_on_old_data_and_the_module_serves_again() -> None:
+    """Loco drives at 0.4 m/s on a played clock at t = 100 s; the player loops back to
+    t = 5 s. Without new odometry the robot must stop (the cached odometry, dated 95 s in
+    the future, is not fresh); when odometry of the new loop comes, Loco takes it (not as
+    out of order), its task keeps its period, and it serves a new motion.
+
+    Before the fix in :class:`hilare.genom.poster.PosterReader`, the cached odometry had an
+    age of -95 s, so it was fresh: Loco kept commanding 0.4 m/s after the jump; and a message
+    of the old loop delivered just after the jump took the reset cache, so every odometry
+    of the new loop was rejected as out of order."""
+    from rclpy.parameter import Parameter
+
+    from hilare.loco.node import LocoModule
+    from hilare.testing import RosHarness
+    from hilare_msgs.action import LocoMotion
+    from hilare_msgs.msg import ControlPoster, RobotPosition
+
+    harness = RosHarness()
+    try:
+        loco = harness.add(LocoModule(context=harness.context, parameter_overrides=[
+            Parameter("use_sim_time", value=True)]))
+        player = LoopingPlayer(harness, start=100.0)
+        client = ModuleClient(player.node, "loco")
+        position = client.reader("position", RobotPosition)
+        control = client.reader("control", ControlPoster)
+        client.action_client("move", LocoMotion)
+        harness.wait(client.servers_ready, 10.0, "the loco servers")
+        harness.wait(lambda: position.value is not None, 10.0, "a /loco/position")
+        move = client.send("move", LocoMotion, distance=20.0)
+        harness.wait(lambda: player.v >= 0.4 - 1e-9, 10.0, "the robot at full speed")
+        timing = loco.task_timing("control")
+        missed, rejected = timing.missed_periods, loco.odom.rejected
+
+        sent = len(player.commands)
+        player.loop_back(5.0, odometry=False)
+        harness.wait(move.final, 5.0, "the end of the move")
+        reply = move.final.result()
+        assert reply.report.name == "STALE_POSTER" and "/odom" in reply.report.message
+        moving = [t for t, v in player.commands[sent:] if abs(v) > 0.0]
+        assert player.commands[sent:] and player.commands[-1][1] == 0.0
+        assert not moving or max(moving) < 5.0 + 2 * loco.config.period, moving[-3:]
+
+        steps = timing.steps
+        player.odometry = True  # the new loop's odometry
+        harness.wait(lambda: position.value is not None and stamp_of(position.value) < 50.0,
+                     5.0, "a /loco/position of the new loop")
+        harness.wait(lambda: timing.steps >= steps + 20, 5.0, "20 more control periods")
+        assert loco.odom.rejected == rejected  # nothing taken for out of order
+        assert timing.missed_periods - missed <= 2  # the jump is not counted as missed periods
+        harness.wait(lambda: control.value is not None and stamp_of(control.value) < 50.0,
+                     35.0, "a control poster of the new loop")
+        again = client.send("move", LocoMotion, distance=0.2)
+        harness.wait(again.final, 10.0, "a move in the new loop")
+        assert again.final.result().report.name == "OK", again.final.result().report
+        assert again.final.result().result.travelled == pytest.approx(0.2, abs=0.01)
+    finally:
+        harness.close()
+
+
+@pytest.mark.timeout(60)
+def test_a_poster_value_from_before_a_backward_jump_is_stale_and_gives_way() -> None:
+    """The reader's side of the replay loop, deterministically: a value dated 100 s is not
+    fresh once the clock reads 5 s, and neither is one of the old loop delivered after the
+    jump; the first value of the new loop replaces it (not rejected as out of order)."""
+    from rclpy.parameter import Parameter
+    from rclpy.time import Time
+    from rclpy.time_source import TimeSource
+    from rosgraph_msgs.msg import Clock as ClockMsg
+
+    from hilare.genom.conversions import seconds_to_time_msg
+    from hilare.genom.poster import PosterWriter
+    from hilare.testing import RosHarness
+    from hilare_msgs.msg import CounterState
+
+    harness = RosHarness()
+    try:
+        node = harness.node("reader", parameter_overrides=[
+            Parameter("use_sim_time", value=True)])
+        source = TimeSource()
+        source.ros_time_is_active = True
+        source.attach_clock(node.get_clock())
+
+        def set_clock(t: float) -> None:
+            source.clock_callback(ClockMsg(clock=seconds_to_time_msg(t)))
+
+        def at(t: float) -> Time:
+            return Time(nanoseconds=round(t * 1e9), clock_type=node.get_clock().clock_type)
+
+        writer = PosterWriter(node, "/test/looped", CounterState)
+        reader = PosterReader(node, "/test/looped", CounterState)
+        set_clock(100.0)
+        writer.write(CounterState(value=1), stamp=at(100.0))
+        harness.wait(lambda: reader.received == 1, what="the first value")
+        assert reader.fresh(0.2) is not None
+        set_clock(5.0)  # the loop starts over
+        assert reader.is_stale(0.2) and math.isinf(reader.age())
+        writer.write(CounterState(value=2), stamp=at(100.01))  # the old loop, late
+        harness.wait(lambda: reader.received == 2, what="the late value")
+        assert reader.fresh(0.2) is None
+        writer.write(CounterState(value=3), stamp=at(5.01))  # the new loop
+        harness.wait(lambda: reader.received == 3 or reader.rejected > 0, what="the new value")
+        assert reader.rejected == 0 and reader.value.value == 3
+        set_clock(5.05)
+        assert reader.fresh(0.2) is not None and reader.age() == pytest.approx(0.04)
+    finally:
+        harness.close()

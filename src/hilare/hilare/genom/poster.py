@@ -33,6 +33,11 @@ STREAM_QOS = QoSProfile(
 """Sensor and command streams that are not posters (``/odom``, ``/scan``, ``/sim/truth``...):
 reliable so nothing is lost in process, volatile (a late reader waits for the next sample)."""
 
+FUTURE_TOLERANCE = 1.0
+"""[s] data dated more than this after the reader's clock predates a backward jump of that
+clock (a replay loop started over): it is not fresh, and newer data replaces it. /clock
+reaches every process of a run within milliseconds, so fresh data is never this far ahead."""
+
 MsgT = TypeVar("MsgT")
 
 
@@ -82,6 +87,9 @@ class PosterReader(Generic[MsgT]):
     The age is the reader's clock now minus the data's header stamp (the time of reception for
     messages without a stamp). A value whose stamp is older than the cached one is rejected
     and counted, unless the clock itself went back (a replay loop), which resets the cache.
+    After such a jump, a cached value (or one delivered late from before the jump) is dated
+    in the reader's future: it is stale (:data:`FUTURE_TOLERANCE`), never fresh for the
+    length of the jump, and the first value of the new run replaces it.
     """
 
     def __init__(
@@ -113,7 +121,9 @@ class PosterReader(Generic[MsgT]):
         now = self._now()
         stamp = stamp_seconds(msg)
         clock_went_back = self.received_time is not None and now < self.received_time
-        if clock_went_back:
+        from_before_a_jump = (self.data_time is not None
+                              and self.data_time > now + FUTURE_TOLERANCE)
+        if clock_went_back or from_before_a_jump:
             self.value = None
             self.data_time = None
         if (
@@ -136,10 +146,14 @@ class PosterReader(Generic[MsgT]):
             self.on_update(msg)
 
     def age(self, now: Optional[float] = None) -> float:
-        """Seconds since the data's date (inf when nothing was received)."""
+        """Seconds since the data's date (inf when nothing was received, or when the data is
+        dated after the clock went back past it)."""
         if self.data_time is None:
             return math.inf
-        return (self._now() if now is None else now) - self.data_time
+        now = self._now() if now is None else now
+        if self.data_time > now + FUTURE_TOLERANCE:
+            return math.inf
+        return now - self.data_time
 
     def is_stale(self, max_age: float, now: Optional[float] = None) -> bool:
         """True when nothing was received or the value is older than ``max_age`` seconds."""
