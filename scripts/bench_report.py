@@ -23,10 +23,13 @@ Steps (one after the other, so that they do not load the machine for each other)
    ``mcap`` writer (in isolation and end to end over DDS), and drops at 1× and 5× the full
    suite's traffic, the 5× run lasting 10 minutes;
 7. ``bench_latency.py`` (``latency.json``): /scan to cmd_vel through Laser, Avoid and Loco
-   in separate processes, with the raw rclpy relay floor in the same run.
+   in separate processes, with the raw rclpy relay floor in the same run;
+8. ``bench_mission.py`` (``mission.json``): the default mission in fast mode in one process
+   (real-time factor) and with each node in its own process (CPU per module).
 
 ``--only avoid,pilo,sbc,replay,band`` (``make bench-modules``) runs only the steps named (any
-of executors, framework, models, jitter, avoid, pilo, sbc, replay, band, recorder, latency)
+of executors, framework, models, jitter, avoid, pilo, sbc, replay, band, recorder, latency,
+mission)
 and keeps the other JSON and the header of the last full run; the refresh is recorded in
 ``report_meta.json``.
 
@@ -78,6 +81,7 @@ BENCH_REPLAY = SCRIPTS / "bench_replay.py"
 BENCH_BAND = SCRIPTS / "bench_band.py"
 BENCH_RECORDER = SCRIPTS / "bench_recorder.py"
 BENCH_LATENCY = SCRIPTS / "bench_latency.py"
+BENCH_MISSION = SCRIPTS / "bench_mission.py"
 MODELS_JSON = "models.json"
 MODELS_MD = "models.md"
 DEFAULT_OUTPUT = REPO / "BENCHMARKS.md"
@@ -96,9 +100,10 @@ REPLAY_JSON = "replay.json"
 BAND_JSON = "band.json"
 RECORDER_JSON = "recorder.json"
 LATENCY_JSON = "latency.json"
+MISSION_JSON = "mission.json"
 
 GROUPS = ("executors", "framework", "models", "jitter", "avoid", "pilo", "sbc", "replay",
-          "band", "recorder", "latency")
+          "band", "recorder", "latency", "mission")
 """Names ``--only`` accepts; ``jitter`` is the official jitter run and its noise floor, which
 always run together."""
 MODULE_GROUPS = ("avoid", "pilo", "sbc", "replay", "band")
@@ -366,6 +371,9 @@ def plan(args: argparse.Namespace, json_dir: Path) -> list[tuple[str, list[Step]
         # about 6 minutes: 200 events over 5 starts of Laser, Avoid and Loco (--quick: 1)
         ("latency", [Step("latency", [py, str(BENCH_LATENCY), *quick, "--json",
                                       str(json_dir / LATENCY_JSON)], LATENCY_JSON, timeout)]),
+        # the default mission twice: in one process, then one process per node (~10 min)
+        ("mission", [Step("mission", [py, str(BENCH_MISSION), *quick], MISSION_JSON, timeout,
+                          stdout_json=json_dir / MISSION_JSON)]),
     ]
     assert tuple(name for name, _ in groups) == GROUPS
     return [(name, steps) for name, steps in groups if name in args.only]
@@ -1514,7 +1522,62 @@ def render(json_dir: Path, meta: JsonDict) -> str:
     lines += render_band(read_json(json_dir / BAND_JSON), meta)
     lines += render_recorder(read_json(json_dir / RECORDER_JSON), meta)
     lines += render_latency(read_json(json_dir / LATENCY_JSON), meta)
+    lines += render_mission(read_json(json_dir / MISSION_JSON), meta)
     return "\n".join(lines) + "\n"
+
+
+MISSION_TITLE = "## 13. The suite: the default mission's real-time factor and CPU per module"
+
+
+def render_mission(data: JsonDict, meta: JsonDict) -> list[str]:
+    """Section 13: the whole suite on the default mission (issue 8)."""
+    lines = ["", MISSION_TITLE, ""]
+    if not data:
+        return [*lines, not_measured(MISSION_JSON, meta)]
+    inproc = data.get("in_process", {})
+    procs = data.get("processes", {})
+    lines += [
+        f"`scripts/bench_mission.py`: the default mission (`{data.get('mission')}`: Pilo with "
+        "Avoid, Band and SBC, every module running) in fast mode in one process, as `make "
+        "demo` runs it, and with each node in its own process (the simulator capped at "
+        f"{fmt(procs.get('cap'), 'g')}x real time), where each process's CPU time is read "
+        "from `/proc` when the run ends. No peer runs this mission; the two runs are the "
+        "comparison (the in-process run's stepping against the same nodes spread over "
+        "processes and DDS).",
+        "",
+        *section_context(data, meta, MISSION_JSON),
+        "",
+    ]
+    rows = []
+    for label, run in (("in one process, fast mode", inproc),
+                       ("one process per node", procs)):
+        if not run:
+            continue
+        cpu = run.get("cpu_s")
+        total = sum(cpu.values()) if isinstance(cpu, dict) else cpu
+        rows.append([label, "PASS" if run.get("passed") else "FAIL",
+                     fmt(run.get("sim_s"), ".1f"), fmt(run.get("wall_s"), ".1f"),
+                     fmt(run.get("rtf"), ".2f"), fmt(total, ".1f"),
+                     fmt(ratio(total, run.get("sim_s")), ".2f")])
+    lines.append(markdown_table(
+        ["run", "mission", "simulated s", "wall s", "real-time factor", "CPU s (all nodes)",
+         "CPU s per simulated s"], rows))
+    phases = inproc.get("phases", [])
+    if phases:
+        lines += ["", markdown_table(
+            ["phase (in one process)", "report", "simulated s", "distance m",
+             "min clearance m", "collisions"],
+            [[p["name"], p["report"], fmt(p["sim_s"], ".1f"), fmt(p["distance_m"], ".2f"),
+              fmt(p["min_clearance_m"], ".3f"), str(p["collisions"])] for p in phases])]
+    per = procs.get("cpu_per_sim_s", {})
+    if per:
+        lines += ["", markdown_table(
+            ["process", "CPU % of one core per simulated second"],
+            [[name, f"{100.0 * share:.1f}"] for name, share in
+             sorted(per.items(), key=lambda kv: -kv[1])])]
+    lines += ["", "Sensor-to-command latency in the distributed run: §12 (/scan to cmd_vel "
+              "through Laser, Avoid and Loco, each in its own process)."]
+    return lines
 
 
 def render_latency(data: JsonDict, meta: JsonDict) -> list[str]:
