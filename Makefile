@@ -12,10 +12,10 @@ TYPE_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc 
 setup:
 	@scripts/setup.sh
 
-# The main job. Until the default mission exists (issue 8), the framework demonstration.
+# The main job: the default mission (every module, in the lab, fast mode; recorded to runs/,
+# plotted). `scripts/hilare mission --help` for real time, one process per node, other files.
 demo: setup
-	@echo "make demo: the default mission is not built yet; running the framework demonstration"
-	@scripts/hilare demo-framework
+	@scripts/hilare mission
 
 lint: setup
 	@$(RUN) ruff check $(LINT_PATHS)

@@ -41,6 +41,32 @@ def test_config_files_are_installed_to_share() -> None:
     assert (share / "config" / "counter.yaml").is_file()
 
 
+def test_the_launch_file_starts_every_installed_module_with_its_installed_config() -> None:
+    """``ros2 launch`` is not available as a wheel: the file is checked statically here (its
+    node list against the installed entry points and configs); a ROS install runs it."""
+    import ast
+
+    from hilare_sim.processes import EXECUTABLES
+
+    share = Path(get_package_share_directory("hilare_sim"))
+    launch = share / "launch" / "hilare.launch.py"
+    tree = ast.parse(launch.read_text())
+    assigned = {t.id: node.value for node in tree.body if isinstance(node, ast.Assign)
+                for t in node.targets if isinstance(t, ast.Name)}
+    modules = ast.literal_eval(assigned["MODULES"])
+    expected = {v for k, v in EXECUTABLES.items() if k != "sim"}
+    assert set(modules) == expected, "the launch file and the process runtime disagree"
+    for package, name in [*modules, ("hilare_sim", "sim")]:
+        prefix = Path(get_package_share_directory(package)).parents[1]
+        assert os.access(prefix / "lib" / package / name, os.X_OK), (package, name)
+    for package, name in [*modules, ("hilare_sim", "hilare_sim")]:
+        config = Path(get_package_share_directory(package)) / "config" / f"{name}.yaml"
+        assert config.read_text().count(f"/{name}:") == 1, config  # the node's own section
+    defaults = {a[0]: a[1] for a in ast.literal_eval(assigned["ARGUMENTS"])}
+    from hilare.models.world import World
+    assert World.from_yaml(defaults["world"]).obstacles  # a shipped world
+
+
 def test_interfaces_import_and_carry_the_genom_constants() -> None:
     from hilare.genom.states import ActivityState as CoreState
     from hilare_msgs.msg import ActivityState, ControlPoster, Report

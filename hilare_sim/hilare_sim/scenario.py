@@ -70,6 +70,7 @@ POSTER_TYPES: dict[str, Any] = {
 }
 DISCOVERY_TIMEOUT = 10.0  # [s] of wall time for the modules' servers to be seen
 RECORD_DISCOVERY = 0.2  # [s] of simulated time between the recorder's looks at the graph
+PROGRESS_LABEL_CHARS = 72  # a mission's progress lines show the start of a step's label
 
 
 @dataclass
@@ -430,7 +431,9 @@ def _play_phase(phase: Phase, runtime: ScenarioRuntime, clients: dict[str, Modul
     for step in phase.script:
         outcome = _play(step, runtime, clients, handles)
         result.steps.append(outcome)
-        say(f"  t={outcome.ended:7.2f} s  {outcome.label}: {outcome.report}")
+        label = (outcome.label if len(outcome.label) <= PROGRESS_LABEL_CHARS
+                 else outcome.label[:PROGRESS_LABEL_CHARS - 3] + "...")
+        say(f"  t={outcome.ended:7.2f} s  {label}: {outcome.report}")
     result.ended = runtime.time
     window = recorder.truth[first:]
     track = ([before] if before is not None else []) + window
