@@ -82,15 +82,15 @@ class RunRecord:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """``"0-19"``, ``"3,7,9"``, ``"0-4,10"`` to a list of seeds."""
+    """``"0-19"``, ``"3,7,9"``, ``"0-4,10"`` to a list of seeds (ValueError when malformed)."""
     seeds: list[int] = []
     for raw in text.split(","):
         part = raw.strip()
         if not part:
             continue
-        if "-" in part[1:]:
-            a, b = part.split("-", 1) if not part.startswith("-") else (part, "")
-            lo, hi = int(a), int(b)
+        if "-" in part:
+            a, b = part.split("-", 1)
+            lo, hi = int(a), int(b)  # ValueError on a negative or malformed bound
             if hi < lo:
                 raise ValueError(f"empty seed range {part!r}")
             seeds.extend(range(lo, hi + 1))
@@ -212,6 +212,9 @@ def summarise(records: Sequence[RunRecord], modes: Sequence[str]) -> dict[str, A
             "runs": len(runs), "successes": len(ok),
             "success_rate": round(len(ok) / len(runs), 4),
             "outcomes": dict(Counter(r.outcome for r in runs).most_common()),
+            "by_plan": {plan: {"runs": sum(r.plan == plan for r in runs),
+                               "successes": sum(r.plan == plan and r.success for r in runs)}
+                        for plan in sorted({r.plan for r in runs})},
             "failures": [{"seed": r.seed, "outcome": r.outcome, "detail": r.detail[:300],
                           "end_error": r.end_error} for r in failed],
             "min_clearance": None if lowest is None else lowest.min_clearance,
@@ -262,6 +265,8 @@ def format_summary(summary: dict[str, Any]) -> str:
                      f"min clearance {clear}; collisions {s['collisions']}"
                      f"{' at seeds ' + str(s['colliding_seeds']) if s['colliding_seeds'] else ''}"
                      f"; {s['sim_time']:.0f} s simulated in {s['wall_time']:.0f} s")
+        plans = ", ".join(f"{k} {v['successes']}/{v['runs']}" for k, v in s["by_plan"].items())
+        lines.append(f"    by plan: {plans}")
         for f in s["failures"]:
             first = f["detail"].splitlines()[0] if f["detail"] else ""
             lines.append(f"    seed {f['seed']}: {f['outcome']} - {first[:160]}")
@@ -283,6 +288,8 @@ def run_sweep(seeds: Sequence[int], modes: Sequence[str], preset: str = "full",
     for mode in modes:
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
     began = time.monotonic()
     records: list[RunRecord] = []
     worlds: dict[str, Any] = {}
