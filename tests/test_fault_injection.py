@@ -34,6 +34,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -43,9 +48,11 @@ import pytest
 from hilare.genom.client import ModuleClient
 from hilare.genom.poster import STREAM_QOS, PosterReader
 from hilare_msgs.action import AvoidGoto
-from hilare_msgs.msg import SimTruth
+from hilare_msgs.msg import ControlPoster, RobotPosition, Segments, SimTruth
+from hilare_msgs.srv import Abort
+from hilare_sim.processes import ProcessRuntime, executable
 from hilare_sim.scenario import InProcessRuntime
-from hilare_sim.scenario_spec import load_scenario
+from hilare_sim.scenario_spec import Scenario, load_scenario, module_parameters
 
 A_MAX = 0.3  # [m/s²] Hilare2's deceleration limit (profiles/hilare2.yaml)
 REST = 1e-3  # [m/s], [rad/s]: at rest
@@ -67,7 +74,8 @@ def braking(truth: list[SimTruth], since: float) -> tuple[float, float, float]:
     began = rest
     while began > 0:
         dt = stamp_of(samples[began]) - stamp_of(samples[began - 1])
-        if abs(samples[began - 1].v) - abs(samples[began].v) < 0.5 * A_MAX * dt:
+        before = abs(samples[began - 1].v)
+        if before - abs(samples[began].v) < min(0.5 * A_MAX * dt, before) - 1e-12:
             break
         began -= 1
     return stamp_of(samples[began]), abs(samples[began].v), stamp_of(samples[rest])
@@ -292,6 +300,7 @@ def test_a_poster_value_from_before_a_backward_jump_is_stale_and_gives_way() -> 
     """The reader's side of the replay loop, deterministically: a value dated 100 s is not
     fresh once the clock reads 5 s, and neither is one of the old loop delivered after the
     jump; the first value of the new loop replaces it (not rejected as out of order)."""
+    from rclpy.clock import ROSClock
     from rclpy.parameter import Parameter
     from rclpy.time import Time
     from rclpy.time_source import TimeSource
@@ -308,7 +317,9 @@ def test_a_poster_value_from_before_a_backward_jump_is_stale_and_gives_way() -> 
             Parameter("use_sim_time", value=True)])
         source = TimeSource()
         source.ros_time_is_active = True
-        source.attach_clock(node.get_clock())
+        clock = node.get_clock()
+        assert isinstance(clock, ROSClock)
+        source.attach_clock(clock)
 
         def set_clock(t: float) -> None:
             source.clock_callback(ClockMsg(clock=seconds_to_time_msg(t)))
@@ -329,8 +340,310 @@ def test_a_poster_value_from_before_a_backward_jump_is_stale_and_gives_way() -> 
         assert reader.fresh(0.2) is None
         writer.write(CounterState(value=3), stamp=at(5.01))  # the new loop
         harness.wait(lambda: reader.received == 3 or reader.rejected > 0, what="the new value")
-        assert reader.rejected == 0 and reader.value.value == 3
+        assert reader.rejected == 0 and reader.value is not None and reader.value.value == 3
         set_clock(5.05)
         assert reader.fresh(0.2) is not None and reader.age() == pytest.approx(0.04)
     finally:
         harness.close()
+
+
+# ---------------------------------------------------------------- module processes killed
+def popen_module(scenario: Scenario, name: str, domain: int) -> subprocess.Popen[str]:
+    """Start module ``name`` in its own process as :class:`ProcessRuntime` does."""
+    params = {"use_sim_time": True, **module_parameters(scenario, name)}
+    command = [sys.executable, str(executable(name)), "--ros-args"]
+    for key, value in params.items():
+        command += ["-p", f"{key}:={str(value).lower() if isinstance(value, bool) else value}"]
+    return subprocess.Popen(command, env={**os.environ, "ROS_DOMAIN_ID": str(domain)},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def start_process(runtime: ProcessRuntime, scenario: Scenario, name: str) -> None:
+    """(Re)start module ``name`` in the runtime's domain."""
+    runtime.processes[name] = popen_module(scenario, name, runtime.domain_id)
+
+
+def kill_process(runtime: ProcessRuntime, name: str) -> float:
+    """SIGKILL node ``name`` (no clean shutdown: no last command, no final replies); returns
+    the simulated time of the kill as the executive sees it."""
+    process = runtime.processes.pop(name)
+    killed = runtime.time
+    process.kill()
+    process.communicate(timeout=10.0)
+    assert process.returncode == -signal.SIGKILL
+    return killed
+
+
+REALTIME_FACTOR = 0.5
+"""Simulated time runs at half the wall clock: the machine's two cores are shared, and at 1x
+and 2x stalls of the processes ended the goto with STALE_POSTER before any fault (load 6)."""
+CHAIN = ["loco", "us", "laser", "avoid"]
+START, GOAL = (1.0, 1.2), (5.0, 1.2)  # 4 m along the south wall, clear of the box
+DETECTION = {  # [s] from the kill to the first braking command, by the modules' timeouts
+    "loco": 0.25,   # the simulator's cmd_timeout: nobody commands the base any more
+    "avoid": 0.3,   # Loco's track: /avoid/ref older than Avoid's reference_max_age
+    "laser": 0.5,   # Avoid: /laser/segments older than sensor_timeout (no re-expression)
+    "us": 0.5,      # Avoid: /us/segments older than sensor_timeout
+}
+POSTERS = {"loco": ("/loco/position", RobotPosition), "laser": ("/laser/segments", Segments),
+           "us": ("/us/segments", Segments)}
+"""The poster whose freshness says that a restarted module is back."""
+PROCESS_SLACK = 0.3
+"""[s] the period of the module that wrote the poster last (50 ms), of the one that detects
+its age (50 ms), of Loco (25 ms), and the executive's view of /clock at the kill, which lags
+under load (0.55 s measured once for Avoid's 0.3 s at load 5 on the two cores)."""
+
+
+def send_goto(runtime: ProcessRuntime, avoid: ModuleClient, truth: list[SimTruth]) -> Any:
+    """A goto to GOAL once Avoid has its inputs. A process's readers match the others'
+    writers in their own time: under load, a goto sent when the executive saw every poster
+    fresh still ended at once with '/laser/segments never received' (or, after Laser's
+    restart, '4.60 s old': the dead Laser's last value); a goto that ends STALE_POSTER before
+    the robot moved is sent again (at most 3 times), any other end is returned."""
+    for _attempt in range(3):
+        goto = avoid.send("goto", AvoidGoto, x=GOAL[0], y=GOAL[1])
+        runtime.run_until(lambda g=goto: g.final.done() or bool(g.feedback), 10.0,
+                          "the goto under way")
+        runtime.run_for(0.5)
+        reply = goto.final.result() if goto.final.done() else None
+        if not (reply is not None and reply.report.name == "STALE_POSTER"
+                and reply.result.travelled < 0.01):
+            return goto
+        runtime.run_for(1.0)
+    return goto
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("victim", [
+    pytest.param(name, marks=pytest.mark.xfail(
+        strict=True, raises=AssertionError,
+        reason="the simulator dies when US is SIGKILLed: its /sonar writer is reliable "
+               "KEEP_ALL (hilare_sim/node.py SONAR_QOS); the dead reader never acknowledges, "
+               "the history fills and publish() raises RCLError 'cannot publish data' in "
+               "_publish_sonars (2 of 2 runs, within 2 s of the kill); not a module bug, "
+               "left to the simulator's owners")) if name == "us" else name
+    for name in CHAIN])
+def test_a_killed_module_process_stops_the_robot_and_a_restart_resumes_the_mission(
+        victim: str) -> None:
+    """Avoid drives the robot to a goal 4 m ahead, each node in its own process; ``victim``
+    is SIGKILLed at speed. The robot brakes once the fault is detected and comes to rest at
+    the deceleration limit; the other modules still answer requests; the module restarted,
+    a new goto reaches the goal."""
+    scenario = load_scenario({
+        "name": f"kill_{victim}", "world": "empty_room",
+        "start": {"x": START[0], "y": START[1]},
+        "modules": CHAIN, "script": [{"sleep": 1.0}]})
+    runtime = ProcessRuntime(scenario, realtime_factor=REALTIME_FACTOR)
+    try:
+        truth: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=truth.append,
+                     qos=STREAM_QOS)
+        avoid = ModuleClient(runtime.executive, "avoid")
+        avoid.action_client("goto", AvoidGoto)
+        survivors = {name: ModuleClient(runtime.executive, name) for name in CHAIN
+                     if name != victim}
+        for client in survivors.values():
+            client.service_client("abort", Abort)
+        runtime.wait_wall(lambda: avoid.servers_ready() and all(
+            c.servers_ready() for c in survivors.values()), 60.0, "the servers")
+        inputs = [PosterReader(runtime.executive, topic, msg_type)
+                  for topic, msg_type in POSTERS.values()]
+        runtime.run_until(lambda: all(p.age() < 0.3 for p in inputs), 30.0, "Avoid's inputs")
+        runtime.run_for(1.0)  # Avoid's own readers match too
+        goto = send_goto(runtime, avoid, truth)
+        runtime.run_until(lambda: goto.final.done() or truth[-1].v > 0.3, 20.0,
+                          "the robot at speed")
+        assert not goto.final.done(), goto.final.result().report
+        killed = kill_process(runtime, victim)
+        runtime.run_until(lambda: abs(truth[-1].v) < REST and stamp_of(truth[-1]) > killed,
+                          10.0, "the robot at rest")
+        began, speed, rest = braking(truth, killed)
+        assert began - killed <= DETECTION[victim] + PROCESS_SLACK, (began - killed, speed)
+        assert rest - began <= speed / A_MAX + 0.15, (rest - began, speed)
+        if victim != "avoid":  # Avoid abandons the goto cleanly
+            runtime.run_until(goto.final, 5.0, "the goto's final reply")
+            assert goto.final.result().report.name == "STALE_POSTER"
+        # the others keep serving: every survivor answers a control request
+        for name, client in survivors.items():
+            answer = client.call("abort", Abort, activity_id=-1)
+            runtime.run_until(answer, 5.0, f"{name}'s abort reply")
+            assert answer.result().report.name == "OK", (name, answer.result().report)
+        here = truth[-1]
+        runtime.run_for(1.0)
+        assert math.dist((here.x, here.y), (truth[-1].x, truth[-1].y)) < 0.005
+        assert truth[-1].collisions == 0
+
+        start_process(runtime, scenario, victim)
+        # the dead process's endpoints linger in discovery (SIGKILL says no goodbye), so a
+        # client may see "its" servers ready before the new process is up: wait for the new
+        # process's control poster (written at its first period) instead
+        control = PosterReader(runtime.executive, f"/{victim}/control", ControlPoster)
+        runtime.wait_wall(lambda: control.value is not None, 60.0, f"/{victim}/control")
+        fresh = ModuleClient(runtime.executive, "avoid")
+        fresh.action_client("goto", AvoidGoto)
+        runtime.wait_wall(fresh.servers_ready, 60.0, "the avoid servers")
+        if victim in POSTERS:
+            poster = PosterReader(runtime.executive, POSTERS[victim][0], POSTERS[victim][1])
+            runtime.wait_wall(lambda: poster.age() < 0.3, 60.0, f"a fresh {poster.topic}")
+        again = send_goto(runtime, fresh, truth)
+        runtime.run_until(again.final, 30.0, "the resumed goto")
+        reply = again.final.result()
+        assert reply.report.name == "OK", reply.report
+        assert math.dist((truth[-1].x, truth[-1].y), GOAL) < 0.5
+        assert truth[-1].collisions == 0
+        print(f"kill {victim}: braking after {began - killed:.2f} s from {speed:.2f} m/s, "
+              f"at rest {rest - killed:.2f} s after the kill")
+    finally:
+        runtime.close()
+
+
+# ---------------------------------------------------------------- a flood of requests
+@pytest.mark.scenario
+@pytest.mark.timeout(240)
+def test_a_request_flood_leaves_locos_period_and_motion_intact() -> None:
+    """100 control requests a second for 3 s to Loco in its own process while it drives a
+    1 m move (two valid set_speed_limits for one invalid one): every request is answered
+    with the right report, the control poster counts them all (received, rejected), the
+    control task keeps its 25 ms period on simulated time (wake-ups plus missed periods
+    cover the window, few missed), its timing figures (overruns, durations) are consistent,
+    and the move ends OK at the unchanged speed limit."""
+    from hilare_msgs.action import LocoMotion
+    from hilare_msgs.srv import LocoSetSpeedLimits
+
+    scenario = load_scenario({
+        "name": "flood", "world": "empty_room", "start": {"x": 1.5, "y": 2.5},
+        "modules": ["loco"], "script": [{"sleep": 1.0}]})
+    runtime = ProcessRuntime(scenario, realtime_factor=REALTIME_FACTOR)
+    try:
+        truth: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=truth.append,
+                     qos=STREAM_QOS)
+        loco = ModuleClient(runtime.executive, "loco")
+        controls: list[ControlPoster] = []
+        PosterReader(runtime.executive, "/loco/control", ControlPoster,
+                     on_update=controls.append)
+        position = loco.reader("position", RobotPosition)
+        loco.action_client("move", LocoMotion)
+        loco.service_client("set_speed_limits", LocoSetSpeedLimits)
+        runtime.wait_wall(loco.servers_ready, 60.0, "the loco servers")
+        runtime.run_until(lambda: position.age() < 0.1 and bool(controls), 30.0,
+                          "Loco under way")
+        ceiling = dict(v_max=0.4, w_max=0.8, a_max=0.3, alpha_max=0.6)  # profiles/hilare2
+        warmup = loco.call("set_speed_limits", LocoSetSpeedLimits, **ceiling)
+        runtime.run_until(warmup, 10.0, "a first reply")
+        runtime.run_for(0.2)
+        before = controls[-1]
+        move = loco.send("move", LocoMotion, distance=1.0)
+        runtime.run_until(lambda: truth[-1].v > 0.1, 10.0, "the move under way")
+
+        calls: list[tuple[bool, Any]] = []
+        began = time.monotonic()
+        next_send = began
+        while time.monotonic() < began + 3.0:  # wall time: what the process lives through
+            runtime.harness.executor.spin_once(timeout_sec=0.002)
+            if time.monotonic() >= next_send:
+                next_send += 0.01
+                valid = len(calls) % 3 != 2
+                limits = ceiling if valid else {**ceiling, "v_max": 2.0}
+                calls.append((valid, loco.call("set_speed_limits", LocoSetSpeedLimits,
+                                               **limits)))
+        for _valid, call in calls:
+            runtime.run_until(call, 20.0, "every reply")
+        assert len(calls) >= 250
+        names = [(valid, call.result().report.name) for valid, call in calls]
+        assert all(name == ("OK" if valid else "INVALID_PARAMETER") for valid, name in names)
+        invalid = sum(1 for valid, _ in names if not valid)
+        sent = len(calls) + 1  # and the move
+        runtime.run_until(lambda: controls[-1].requests_received
+                          >= before.requests_received + sent, 10.0,
+                          "the control poster of the last request")
+        after = controls[-1]
+        assert after.requests_received - before.requests_received == sent
+        assert after.requests_rejected - before.requests_rejected == invalid
+
+        (task0,), (task1,) = before.tasks, after.tasks
+        window = stamp_of(after) - stamp_of(before)
+        steps = task1.steps - task0.steps
+        missed = task1.missed_periods - task0.missed_periods
+        overruns = task1.overruns - task0.overruns
+        nominal = window / task1.period
+        assert task1.period == pytest.approx(0.025)
+        assert steps + missed >= 0.9 * nominal, (steps, missed, nominal)
+        assert missed <= 0.1 * nominal, (steps, missed, nominal)
+        assert 0 <= overruns <= steps
+        assert 0.0 < task1.mean_duration <= task1.max_duration
+        runtime.run_until(move.final, 20.0, "the end of the move")
+        reply = move.final.result()
+        assert reply.report.name == "OK" and reply.result.travelled == pytest.approx(1.0,
+                                                                                     abs=0.01)
+        assert max(t.v for t in truth) <= 0.4 + 1e-6 and truth[-1].collisions == 0
+        print(f"flood: {len(calls)} requests in 3 s of wall time, "
+              f"{window:.2f} s sim: {steps} steps + {missed} missed of {nominal:.0f} "
+              f"periods, {overruns} overruns, max step {task1.max_duration * 1e3:.1f} ms")
+    finally:
+        runtime.close()
+
+
+# ---------------------------------------------------------------- started before the simulator
+@pytest.mark.scenario
+@pytest.mark.timeout(240)
+def test_modules_started_before_the_simulator_wait_and_then_serve(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Loco, US, Laser and Avoid run for 5 s of wall time with no simulator: they stay up,
+    write no sensor or position poster (nothing to date them with), and answer control
+    requests; then the simulator starts and an Avoid goto reaches its goal."""
+    from hilare.testing import RosHarness, fresh_domain_id
+    from hilare_msgs.srv import LocoSetSpeedLimits
+
+    scenario = load_scenario({
+        "name": "before_the_simulator", "world": "empty_room",
+        "start": {"x": START[0], "y": START[1]}, "modules": [], "script": [{"sleep": 1.0}]})
+    domain = fresh_domain_id()
+    early = {name: popen_module(scenario, name, domain) for name in CHAIN}
+    runtime: Any = None
+    try:
+        observer = RosHarness(domain_id=domain)
+        try:
+            node = observer.node("observer")
+            posters = [PosterReader(node, topic, msg_type) for topic, msg_type in POSTERS.values()]
+            loco = ModuleClient(node, "loco")
+            loco.service_client("set_speed_limits", LocoSetSpeedLimits)
+            observer.wait(lambda: {"loco", "us", "laser", "avoid"} <= set(node.get_node_names())
+                          and loco.servers_ready(), 60.0, "the modules in the graph")
+            served = observer.result(loco.call(
+                "set_speed_limits", LocoSetSpeedLimits, v_max=0.3, w_max=0.8, a_max=0.3,
+                alpha_max=0.6), 20.0, "a control reply without a simulator")
+            assert served.report.name == "OK"
+            deadline = time.monotonic() + 5.0
+            while time.monotonic() < deadline:
+                observer.executor.spin_once(timeout_sec=0.05)
+            assert all(p.poll() is None for p in early.values())
+            assert all(p.received == 0 for p in posters), [p.topic for p in posters if p.received]
+        finally:
+            observer.close()
+        monkeypatch.setattr("hilare_sim.processes.fresh_domain_id", lambda: domain)
+        runtime = ProcessRuntime(scenario, realtime_factor=REALTIME_FACTOR)  # the simulator
+        runtime.processes.update(early)
+        truth: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=truth.append,
+                     qos=STREAM_QOS)
+        inputs = [PosterReader(runtime.executive, topic, msg_type)
+                  for topic, msg_type in POSTERS.values()]
+        runtime.run_until(lambda: all(p.age() < 0.3 for p in inputs), 30.0, "Avoid's inputs")
+        avoid = ModuleClient(runtime.executive, "avoid")
+        avoid.action_client("goto", AvoidGoto)
+        runtime.wait_wall(avoid.servers_ready, 60.0, "the avoid servers")
+        goto = send_goto(runtime, avoid, truth)
+        runtime.run_until(goto.final, 40.0, "the goto")
+        assert goto.final.result().report.name == "OK", goto.final.result().report
+        assert math.dist((truth[-1].x, truth[-1].y), GOAL) < 0.5
+        assert max(t.v for t in truth) <= 0.3 + 1e-6  # the limits set before the simulator
+        assert truth[-1].collisions == 0
+    finally:
+        if runtime is not None:
+            runtime.close()
+        for process in early.values():
+            if process.poll() is None:
+                process.kill()
+                process.communicate()
