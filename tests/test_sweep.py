@@ -14,12 +14,15 @@ import pytest
 from hilare_sim.scenario_spec import load_scenario
 from hilare_sim.sweep import (
     DEFAULT_MODES,
+    RunRecord,
     _measures,
     exit_status,
+    format_summary,
     main,
     parse_seeds,
     run_sweep,
     scenario_dict,
+    summarise,
 )
 from hilare_sim.sweep_worlds import generate
 
@@ -60,6 +63,35 @@ def test_the_measures_are_read_from_the_runner_checks() -> None:
     assert _measures(SimpleNamespace(checks=checks)) == (2, 0.123, 0.042, [1.0, -2.5, 0.1])
     collisions, clearance, error, end = _measures(SimpleNamespace(checks=[]))
     assert collisions == -1 and math.isnan(clearance) and math.isnan(error) and end is None
+
+
+def _record(seed: int, mode: str, outcome: str, collisions: int = 0,
+            clearance: float = 0.2) -> RunRecord:
+    return RunRecord(seed=seed, mode=mode, plan="straight", path_length=4.0, door=None,
+                     unknown_boxes=1, report=outcome.replace("OK_OFF_GOAL", "OK"),
+                     detail=f"{outcome} detail", outcome=outcome, success=outcome == "OK",
+                     collisions=collisions, min_clearance=clearance,
+                     end_error=0.05 if outcome == "OK" else 2.0, end_pose=None,
+                     sim_time=10.0, wall_time=3.0, timeout=80.0)
+
+
+def test_the_summary_counts_outcomes_and_the_exit_status_follows_collisions() -> None:
+    records = [_record(0, "band", "OK"), _record(1, "band", "NO_FEASIBLE_BAND", clearance=0.6),
+               _record(0, "pilo_avoid", "LOCAL_MINIMUM", clearance=0.1),
+               _record(1, "pilo_avoid", "OK_OFF_GOAL", clearance=0.3)]
+    summary = summarise(records, ["pilo_avoid", "band"])
+    assert summary["successes"] == 1 and summary["collisions"] == 0
+    assert summary["modes"]["pilo_avoid"]["outcomes"] == {"LOCAL_MINIMUM": 1, "OK_OFF_GOAL": 1}
+    assert summary["modes"]["band"]["success_rate"] == 0.5
+    assert summary["min_clearance"] == 0.1
+    assert exit_status(summary) == 0  # failures to reach the goal are not fatal
+    assert "seed 1: NO_FEASIBLE_BAND" in format_summary(summary)
+    records.append(_record(2, "pilo_avoid", "TIMEOUT", collisions=1, clearance=0.0))
+    summary = summarise(records, ["pilo_avoid", "band"])
+    assert summary["colliding_runs"] == ["2/pilo_avoid"] and exit_status(summary) == 1
+    crashed = _record(3, "band", "EXCEPTION", collisions=-1, clearance=math.nan)
+    summary = summarise([*records[:4], crashed], ["pilo_avoid", "band"])
+    assert summary["errors"] == ["3/band"] and exit_status(summary) == 2
 
 
 def _consistent(document: dict, seeds: list[int], modes: list[str]) -> None:

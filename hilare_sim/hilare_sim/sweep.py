@@ -307,24 +307,24 @@ def run_sweep(seeds: Sequence[int], modes: Sequence[str], preset: str = "full",
                                  else None)
                 records.append(record)
                 printer(row(record))
-                document = {
+                document = _jsonable({
                     "command": command, "preset": preset, "seeds": list(seeds),
                     "modes": list(modes), "goal_tolerance": GOAL_TOLERANCE,
                     "wall_time": round(time.monotonic() - began, 1),
                     "summary": summarise(records, modes),
-                    "runs": [_jsonable(asdict(r)) for r in records],
+                    "runs": [asdict(r) for r in records],
                     "worlds": worlds,
                     "scenarios": str(keep) if keep is not None else None,
-                }
+                })
                 if out is not None:
-                    out.write_text(json.dumps(document, indent=1))
+                    out.write_text(json.dumps(document, indent=1, allow_nan=False))
     printer(format_summary(document["summary"]))
     printer(f"  wall time {document['wall_time']:.0f} s")
     return document
 
 
 def _jsonable(value: Any) -> Any:
-    """NaN and infinities as None (strict JSON)."""
+    """NaN and infinities as None (strict JSON), recursively."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
