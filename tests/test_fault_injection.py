@@ -40,6 +40,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -647,3 +648,102 @@ def test_modules_started_before_the_simulator_wait_and_then_serve(
             if process.poll() is None:
                 process.kill()
                 process.communicate()
+
+
+def _path_msg(points: list[tuple[float, float]]) -> Any:
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+
+    msg = PathMsg()
+    for x, y in points:
+        stamped = PoseStamped()
+        stamped.pose.position.x, stamped.pose.position.y = x, y
+        msg.poses.append(stamped)
+    return msg
+
+
+def _mission(commander: str, here: tuple[float, float],
+             goal: tuple[float, float]) -> tuple[str, Any, dict[str, Any]]:
+    """(request, action type, goal fields) of a mission from ``here`` to ``goal``."""
+    from hilare_msgs.action import BandRun, PiloExecute, SbcMove
+    from hilare_msgs.msg import SbcMoveLeg
+
+    if commander == "pilo":
+        return "execute", PiloExecute, {"path": _path_msg([here, goal]), "avoidance": True}
+    if commander == "band":
+        return "run", BandRun, {"path": _path_msg([here, goal])}
+    return "move", SbcMove, {"legs": [SbcMoveLeg(length=goal[0] - here[0])]}
+
+
+COMMANDERS = {"pilo": ["loco", "us", "laser", "avoid", "pilo"],
+              "band": ["loco", "us", "laser", "band"], "sbc": ["loco", "us", "laser", "sbc"]}
+BAND_WORLD = str(Path(__file__).resolve().parents[1] / "hilare_band" / "scenarios" / "worlds"
+                 / "long_room_box.yaml")
+TRIPS = {"band": (BAND_WORLD, (2.0, 3.0), (6.0, 3.0))}
+"""Band's bubbles need 0.566 m of free radius, which the empty room's start lacks (0.38 m):
+Band goes along its own test room (tests/test_band_node.py)."""
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("commander", sorted(COMMANDERS))
+def test_a_killed_commander_stops_the_robot_and_its_restart_finishes_the_mission(
+        commander: str) -> None:
+    """The module that commands the motion (Pilo through Avoid, Band, SBC, each asking Loco
+    to track its reference poster) is SIGKILLed at speed: Loco's track sees its reference
+    age and brakes; Loco still answers; restarted, the commander takes the robot from where
+    it stopped to the goal."""
+    modules = COMMANDERS[commander]
+    world, start, goal_xy = TRIPS.get(commander, ("empty_room", START, GOAL))
+    scenario = load_scenario({
+        "name": f"kill_{commander}", "world": world,
+        "start": {"x": start[0], "y": start[1]}, "modules": modules,
+        "script": [{"sleep": 1.0}]})
+    runtime = ProcessRuntime(scenario, realtime_factor=REALTIME_FACTOR)
+    try:
+        truth: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=truth.append,
+                     qos=STREAM_QOS)
+        client = ModuleClient(runtime.executive, commander)
+        request, action_type, goal = _mission(commander, start, goal_xy)
+        client.action_client(request, action_type)
+        loco = ModuleClient(runtime.executive, "loco")
+        loco.service_client("abort", Abort)
+        runtime.wait_wall(lambda: client.servers_ready() and loco.servers_ready(), 60.0,
+                          "the servers")
+        inputs = [PosterReader(runtime.executive, topic, msg_type)
+                  for topic, msg_type in POSTERS.values()]
+        runtime.run_until(lambda: all(p.age() < 0.3 for p in inputs), 30.0, "the posters")
+        runtime.run_for(1.0)
+        mission = client.send(request, action_type, **goal)
+        runtime.run_until(lambda: mission.final.done() or truth[-1].v > 0.25, 30.0,
+                          "the robot at speed")
+        assert not mission.final.done(), mission.final.result().report
+        killed = kill_process(runtime, commander)
+        runtime.run_until(lambda: abs(truth[-1].v) < REST and stamp_of(truth[-1]) > killed,
+                          10.0, "the robot at rest")
+        began, speed, rest = braking(truth, killed)
+        assert began - killed <= 0.3 + PROCESS_SLACK, (began - killed, speed)
+        assert rest - began <= speed / A_MAX + 0.15, (rest - began, speed)
+        answer = loco.call("abort", Abort, activity_id=-1)
+        runtime.run_until(answer, 5.0, "Loco's abort reply")
+        assert answer.result().report.name == "OK"
+
+        start_process(runtime, scenario, commander)
+        control = PosterReader(runtime.executive, f"/{commander}/control", ControlPoster)
+        runtime.wait_wall(lambda: control.value is not None, 60.0, f"/{commander}/control")
+        fresh = ModuleClient(runtime.executive, commander)
+        fresh.action_client(request, action_type)
+        runtime.wait_wall(fresh.servers_ready, 60.0, f"the {commander} servers")
+        runtime.run_for(1.0)
+        here = (truth[-1].x, truth[-1].y)
+        request, action_type, goal = _mission(commander, here, goal_xy)
+        again = fresh.send(request, action_type, **goal)
+        runtime.run_until(again.final, 60.0, "the resumed mission")
+        assert again.final.result().report.name == "OK", again.final.result().report
+        assert math.dist((truth[-1].x, truth[-1].y), goal_xy) < 0.5
+        assert truth[-1].collisions == 0
+        print(f"kill {commander}: braking after {began - killed:.2f} s from {speed:.2f} m/s, "
+              f"at rest {rest - killed:.2f} s after the kill")
+    finally:
+        runtime.close()
