@@ -133,6 +133,8 @@ def test_a_sensor_stream_dropout_ends_the_goto_stale_and_stops_the_robot(
     assert speed > 0.2 and truth[-1].collisions == 0
     runtime.run_for(1.0)
     assert abs(truth[-1].v) < REST and abs(truth[-1].w) < REST
+    print(f"{stream} dropout: braking after {began - dropped:.2f} s from {speed:.2f} m/s, "
+          f"at rest {rest - dropped:.2f} s after the dropout")
 
 
 @pytest.mark.timeout(120)
@@ -180,6 +182,9 @@ def test_a_nan_storm_is_counted_and_the_robot_stops_short_of_the_obstacle(
     assert abs(truth[-1].v) < REST and truth[-1].collisions == 0
     assert min(t.clearance for t in truth) > 0.3
     assert rest - began <= speed / A_MAX + 0.15
+    print(f"NaN storm {'+'.join(streams)}: {sent['scans']} scans, {sent['echos']} echos "
+          f"rejected; braking after {began - stormed:.2f} s from {speed:.2f} m/s, at rest "
+          f"{rest - stormed:.2f} s after; clearance >= {min(t.clearance for t in truth):.2f} m")
     # the storm ends: the same modules (no restart) serve a new goto
     sim.scan, sim.fire_sonars = scan, fire
     runtime.run_for(1.0)
@@ -278,6 +283,8 @@ def test_a_backward_clock_jump_stops_a_motion_on_old_data_and_the_module_serves_
         moving = [t for t, v in player.commands[sent:] if abs(v) > 0.0]
         assert player.commands[sent:] and player.commands[-1][1] == 0.0
         assert not moving or max(moving) < 5.0 + 2 * loco.config.period, moving[-3:]
+        print(f"clock jump 100 -> 5 s: last non-zero command "
+              f"{(max(moving) - 5.0) if moving else 0.0:.3f} s after the jump")
 
         steps = timing.steps
         player.odometry = True  # the new loop's odometry
