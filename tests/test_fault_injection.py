@@ -126,8 +126,9 @@ def test_a_sensor_stream_dropout_ends_the_goto_stale_and_stops_the_robot(
     assert reply.report.name == "STALE_POSTER" and topic in reply.report.message
     began, speed, rest = braking(truth, dropped)
     # detection: the sensor timeout of Avoid (0.5 s), after Laser's max_scan_age (0.5 s) for
-    # the laser, whose segments are re-expressed and re-dated until then; plus two periods
-    detection = (1.0 if stream == "scan" else 0.5) + 0.1
+    # the laser, whose segments are re-expressed and re-dated until then; plus the last
+    # write's and Avoid's periods (50 ms each) and the 50 ms between truth samples
+    detection = (1.0 if stream == "scan" else 0.5) + 0.15
     assert began - dropped <= detection, (began - dropped, speed)
     assert rest - began <= speed / A_MAX + 0.15, (rest - began, speed)
     assert speed > 0.2 and truth[-1].collisions == 0
@@ -507,8 +508,7 @@ def test_a_killed_module_process_stops_the_robot_and_a_restart_resumes_the_missi
 
 
 # ---------------------------------------------------------------- a flood of requests
-@pytest.mark.scenario
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(240)  # about 13 s of wall time
 def test_a_request_flood_leaves_locos_period_and_motion_intact() -> None:
     """100 control requests a second for 3 s to Loco in its own process while it drives a
     1 m move (two valid set_speed_limits for one invalid one): every request is answered
