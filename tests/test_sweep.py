@@ -132,14 +132,11 @@ def test_a_short_sweep_has_no_collision_and_writes_its_summary(tmp_path: Path) -
     assert len(list((tmp_path / "runs").glob("sweep_short_*_*.yaml"))) == 2 * len(SHORT_SEEDS)
 
 
-KNOWN_COLLISIONS = {
-    "1/pilo_avoid": "after the 1.29 m door, in AVOIDANCE before an unknown box, Avoid turns the "
-                    "robot on the spot (w = -0.48 rad/s) and sweeps the rear edge of the body "
-                    "into the tip of the door's north jamb, 0.05 -> 0.001 m in 1.2 s (behind "
-                    "the front laser); the LOCAL_MINIMUM is reported the same instant",
-}
+KNOWN_COLLISIONS: dict[str, str] = {}
 """Collisions the 20-seed sweep shows now (module bugs, reported): the test fails on any other
-one, and on a known one that has gone (remove it here)."""
+one, and on a known one that has gone (remove it here). "1/pilo_avoid" (the rear corner swept
+into a door jamb the laser no longer saw, while Avoid turned the robot on the spot) went with
+Avoid's laser memory (hilare_avoid/memory.py)."""
 
 
 @pytest.mark.scenario  # 5-10 minutes of wall time

@@ -34,6 +34,7 @@ from hilare.models.geometry import Pose2D, wrap_angle
 from hilare.models.robot import load_profile
 from hilare.models.segmentation import segment_scan, segment_sonar_sides
 from hilare_avoid.matching import classify
+from hilare_avoid.memory import LaserMemory
 from hilare_avoid.obstacles import BodyBox, ObstacleSet, body_distances
 from hilare_avoid.params import AvoidParams
 from hilare_avoid.rtcam import AvoidOutput, RtCam
@@ -77,6 +78,14 @@ class AvoidConfig(ModuleConfig):
     us_faces: str = param("left,rear,right", "robot faces whose sonar segments are used "
                           "(the laser covers the front better: a sonar face fit joins the ends "
                           "of a passage into a wall across it)")
+    laser_memory: float = param(5.0, "laser geometry that went behind the laser's line is "
+                                "remembered this long, re-expressed with odometry, and kept "
+                                "out of the braking constraints' way (a door jamb beside the "
+                                "turning robot) [s]; 0: none", min=0.0, max=60.0,
+                                read_only=True)
+    laser_memory_radius: float = param(1.5, "remembered laser geometry is used within this of "
+                                       "the robot [m]", min=0.1, max=10.0,
+                                       read_only=True)
     virtual_matching: bool = param(False, "classify obstacles known/unknown with US_VIR (§2.3)")
     mode: str = param("rotational", "rotational (eq. 1.16) or classical (phi^2 = 1)")
     enabled: bool = param(True, "false: a pass-through filter (avoidOnOff)")
@@ -150,6 +159,9 @@ class AvoidModule(GenomModule[AvoidConfig]):
         super().__init__("avoid", **node_kwargs)
         self.robot = load_profile(self.config.profile)
         self.body = BodyBox.from_profile(self.robot)
+        self.laser_memory = LaserMemory(self.config.laser_memory,
+                                        self.config.laser_memory_radius,
+                                        self.robot.laser.mount.x, self.robot.laser.range_max)
         self.params = self._params_from_config()
         self.rejected_measures = 0
         self.braked_at_once = 0
@@ -263,7 +275,11 @@ class AvoidModule(GenomModule[AvoidConfig]):
             if name == "us":
                 faces = {f.strip() for f in self.config.us_faces.split(",")}
                 msg = _with_labels(msg, faces)
-            seg, pts = reexpress(*_segments_array(msg), _pose_of(msg.robot), pose)
+            seen, seen_pts = _segments_array(msg)
+            seg, pts = reexpress(seen, seen_pts, _pose_of(msg.robot), pose)
+            if name == "laser":
+                acquired = msg.acquired.sec + 1e-9 * msg.acquired.nanosec
+                self.laser_memory.remember(acquired, _pose_of(msg.robot), seen, seen_pts)
             sets.append(ObstacleSet.from_arrays(seg, pts).nearest_point_per_run(
                 self.body, self.config.point_run_gap))
         obstacles = ObstacleSet.concatenate(sets) if sets else ObstacleSet.empty()
@@ -272,6 +288,10 @@ class AvoidModule(GenomModule[AvoidConfig]):
             virtual = self._virtual(pose, now)
             if virtual is not None:
                 obstacles = classify(obstacles, virtual[0], virtual[1], self.params)
+        if self.config.use_laser:
+            # what the laser saw and is now beside or behind the robot: for the braking
+            # constraints only (as obstacles, unmatched, they closed the 1.05 m door)
+            obstacles = replace(obstacles, safety_points=self.laser_memory.behind(pose, now))
         return obstacles, ""
 
     def _virtual(self, pose: Pose2D, now: float) -> Optional[tuple[np.ndarray, np.ndarray]]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -69,6 +69,8 @@ class ObstacleSet:
         segment_known: (n,) the segment matched the known map (§2.3.2).
         point_known: (m,) the point matched the known map.
         rejected: rows dropped by :meth:`from_arrays` because a coordinate was not finite.
+        safety_points: (k, 2) points only the safety filter sees (no potential): Avoid's
+            laser memory, geometry gone behind the laser (:mod:`hilare_avoid.memory`).
     """
 
     segments: FloatArray
@@ -76,6 +78,7 @@ class ObstacleSet:
     segment_known: BoolArray
     point_known: BoolArray
     rejected: int = 0
+    safety_points: FloatArray = field(default_factory=lambda: np.empty((0, 2)))
 
     def __post_init__(self) -> None:
         n = self.segments.shape[0] if self.segments.ndim == 2 else -1

@@ -202,6 +202,16 @@ class ForceField:
                 )
                 force += f_n @ normal[near]
                 active += int(near.sum())
+        safety = obstacles.safety_points
+        if safety.shape[0]:
+            # the rotation-aware braking constraints and the free travel only: no potential
+            d, normal, contact = point_body_contacts(body.front, body.back, body.half_width,
+                                                     safety)
+            close = d < self.stop_horizon
+            near_contacts.append(contact[close])
+            near_normals.append(normal[close])
+            near_gaps.append(d[close])
+            pts = np.concatenate([pts, safety])
         if len(near_gaps) > 1:
             contacts = np.concatenate(near_contacts)
             normals = np.concatenate(near_normals)

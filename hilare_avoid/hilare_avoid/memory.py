@@ -1,0 +1,94 @@
+"""What the laser saw and can no longer see: a short local memory of its geometry.
+
+Hilare2's laser looks ahead (180°, mounted 0.40 m in front of the axle). Once an obstacle is
+behind that line — a door jamb the robot is passing, a box it has just gone round — only the
+sonars see it, and not closer than their minimum range: a robot turning in a doorway swept its
+rear corner into the jamb (randomised sweep, seeds 1, 26, 44). Avoid therefore keeps the laser's
+geometry near the robot as points on a grid in the odometric frame (one per cell) and gives
+back those now *behind* the laser's line, which the node hands to the braking constraints only
+(``ObstacleSet.safety_points``): as obstacles of the potential field, unmatched with the map,
+they held the robot in front of a 1.05 m door. In front of the line the current scan is
+authoritative: each acquisition first clears the cells it sees, so what moved away is
+forgotten; a cell not seen again is forgotten after ``duration``. No rclpy here.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hilare.models.geometry import Pose2D
+
+CELL = 0.05
+"""[m] grid of the memory: segments are sampled at this spacing, one point kept per cell."""
+
+
+def _sample(segments: np.ndarray, points: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along ``segments`` (K, 4) every ``spacing`` (ends included), and ``points``."""
+    out = [points.reshape(-1, 2)]
+    for x1, y1, x2, y2 in segments.reshape(-1, 4):
+        n = max(1, math.ceil(math.hypot(x2 - x1, y2 - y1) / spacing))
+        t = np.linspace(0.0, 1.0, n + 1)
+        out.append(np.column_stack([x1 + t * (x2 - x1), y1 + t * (y2 - y1)]))
+    return np.concatenate(out)
+
+
+class LaserMemory:
+    """Laser geometry near the robot, for what is now behind the laser (module docstring).
+
+    Args:
+        duration: a cell not seen again is forgotten this long after it was [s] (0: none).
+        radius: geometry is kept, and given back, within this distance of the robot [m].
+        line_x: robot-frame x of the laser's line (its mount): the laser sees what is ahead.
+        reach: how far ahead an acquisition clears the cells it sees [m] (the laser's range).
+    """
+
+    def __init__(self, duration: float, radius: float, line_x: float, reach: float) -> None:
+        for name, value in (("duration", duration), ("radius", radius), ("reach", reach)):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
+        self.duration, self.radius, self.line_x, self.reach = duration, radius, line_x, reach
+        self._cells: dict[tuple[int, int], tuple[float, float, float]] = {}
+        """cell -> (x, y, time seen) in the odometric frame."""
+        self._last = -math.inf
+
+    def __len__(self) -> int:
+        return len(self._cells)
+
+    def remember(self, acquired: float, pose: Pose2D, segments: np.ndarray,
+                 points: np.ndarray) -> None:
+        """A new acquisition (robot frame at ``pose``, its odometric pose then)."""
+        if self.duration <= 0.0 or acquired == self._last:
+            return
+        if acquired < self._last:
+            self._cells.clear()  # the clock went back (a replay loop): start again
+        self._last = acquired
+        if self._cells:  # the cells in the field of view are what this scan says
+            keys = list(self._cells)
+            xy = np.array([self._cells[k][:2] for k in keys])
+            local = pose.inverse().transform_points(xy)
+            seen = (local[:, 0] >= self.line_x) & (np.hypot(*local.T) <= self.reach)
+            for k in np.flatnonzero(seen).tolist():
+                del self._cells[keys[k]]
+        near = _sample(segments, points, CELL)
+        near = near[np.hypot(near[:, 0], near[:, 1]) <= self.radius + 2.0]  # room to move
+        if near.size:
+            for x, y in pose.transform_points(near).tolist():
+                self._cells[(math.floor(x / CELL), math.floor(y / CELL))] = (x, y, acquired)
+
+    def behind(self, pose: Pose2D, now: float) -> np.ndarray:
+        """(P, 2) remembered points behind the laser's line at ``pose`` and within ``radius``,
+        in the robot frame at ``pose``, ordered by bearing; cells older than ``duration`` are
+        dropped first."""
+        old = [k for k, (_, _, t) in self._cells.items() if now - t > self.duration]
+        for k in old:
+            del self._cells[k]
+        if not self._cells:
+            return np.zeros((0, 2))
+        local = pose.inverse().transform_points(
+            np.array([(x, y) for x, y, _ in self._cells.values()]))
+        kept = local[(local[:, 0] < self.line_x) & (np.hypot(*local.T) <= self.radius)]
+        # in the order a scan round the robot would give them, so that the points of one wall
+        # are neighbours (Avoid keeps one point per run of close points)
+        return kept[np.argsort(np.arctan2(kept[:, 1], kept[:, 0]), kind="stable")]
