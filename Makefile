@@ -7,7 +7,7 @@ LINT_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc 
 TYPE_PATHS := src/hilare/hilare hilare_avoid/hilare_avoid hilare_sbc/hilare_sbc \
               hilare_band/hilare_band hilare_sim/hilare_sim
 
-.PHONY: setup demo test lint typecheck unit scenarios bench bench-quick bench-modules clean
+.PHONY: setup demo test lint typecheck unit scenarios sweep bench bench-quick bench-modules clean
 
 setup:
 	@scripts/setup.sh
@@ -31,6 +31,11 @@ test: setup lint typecheck unit
 # The long simulated-sensor scenario runs that `make test` leaves out (several minutes).
 scenarios: setup
 	@$(RUN) python -m pytest -m scenario
+
+# The randomised sweep (issue 8): seeded random rooms, doors, boxes and goals through Pilo +
+# Avoid and through Band; exit 1 on any collision (about 10 minutes; make test runs 2 seeds).
+sweep: setup
+	@$(RUN) python scripts/sweep.py --seeds 0-19 --modes pilo_avoid,band --out runs/sweep.json --keep runs/sweep
 
 # Benchmarks regenerate BENCHMARKS.md (see its header for what each row measures).
 bench: setup

@@ -424,15 +424,9 @@ def send_goto(runtime: ProcessRuntime, avoid: ModuleClient, truth: list[SimTruth
 
 @pytest.mark.scenario
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize("victim", [
-    pytest.param(name, marks=pytest.mark.xfail(
-        strict=True, raises=AssertionError,
-        reason="the simulator dies when US is SIGKILLed: its /sonar writer is reliable "
-               "KEEP_ALL (hilare_sim/node.py SONAR_QOS); the dead reader never acknowledges, "
-               "the history fills and publish() raises RCLError 'cannot publish data' in "
-               "_publish_sonars (2 of 2 runs, within 2 s of the kill); not a module bug, "
-               "left to the simulator's owners")) if name == "us" else name
-    for name in CHAIN])
+# US used to kill the simulator: its /sonar writer was keep-all, the dead reader never
+# acknowledged, the history filled and publish() raised (hilare_sim/node.py SONAR_QOS)
+@pytest.mark.parametrize("victim", CHAIN)
 def test_a_killed_module_process_stops_the_robot_and_a_restart_resumes_the_mission(
         victim: str) -> None:
     """Avoid drives the robot to a goal 4 m ahead, each node in its own process; ``victim``

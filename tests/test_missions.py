@@ -73,6 +73,19 @@ def test_each_phase_is_measured_on_its_own_part_of_the_run() -> None:
     assert any(line.startswith("phase 2/2 turn") for line in lines)
 
 
+def test_phases_after_a_failed_one_are_not_run() -> None:
+    mission = _two_phase_mission()
+    mission["phases"][0]["expect"]["end_pose"]["x"] = 3.0  # the first phase fails
+    result = run_scenario(load_scenario(mission))
+    first, second = result.phases
+    assert not first.passed and "end pose" in first.why()
+    assert second.skipped_after == "forward" and not second.passed and not second.steps
+    assert second.report == "not run" and second.why().startswith("not run: phase forward")
+    assert [s.request for s in load_scenario(mission).script] == ["move", "turn"]
+    assert len(result.steps) == 1  # the turn was never sent
+    assert "skipped" in result.summary()
+
+
 def test_a_failed_phase_says_why_in_one_line() -> None:
     result = run_scenario(load_scenario(_two_phase_mission(second_end_x=2.5)))
     assert not result.passed

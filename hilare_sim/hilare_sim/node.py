@@ -44,9 +44,11 @@ from hilare_sim.core import SimSettings, Simulator
 
 SENSOR_QOS = STREAM_QOS
 """Reliable, volatile, keep-last 10: nothing is lost in process; best-effort readers match."""
-SONAR_QOS = QoSProfile(depth=64, history=HistoryPolicy.KEEP_ALL)
-"""Reliable keep-all: a cycle is 32 messages at once; keep-last lets the writer drop the oldest
-unacknowledged ones when the reader lags (seen in fast mode)."""
+SONAR_QOS = QoSProfile(depth=256, history=HistoryPolicy.KEEP_LAST)
+"""Reliable, the last 256 readings (8 cycles of 32): a reader lagging by less than 0.4 s of
+simulated time loses nothing (depth 64 dropped readings in fast mode). Not keep-all: a reader
+that dies without unmatching (SIGKILL) never acknowledges, a keep-all history fills and
+``publish`` raises, which killed the simulator with US (tests/test_fault_injection.py)."""
 MODES = ("realtime", "fast")
 
 

@@ -107,19 +107,27 @@ class PhaseResult:
     """Path length of the robot's true position [m]."""
     min_clearance: float = math.inf
     collisions: int = 0
+    skipped_after: str = ""
+    """The failed phase this one was not run after (empty when it ran)."""
 
     @property
     def passed(self) -> bool:
-        return all(s.ok for s in self.steps) and all(c.ok for c in self.checks)
+        return (not self.skipped_after and all(s.ok for s in self.steps)
+                and all(c.ok for c in self.checks))
 
     @property
     def report(self) -> str:
         """The final report of the phase's last request (the one that decides it)."""
+        if self.skipped_after:
+            return "not run"
         requests = [s for s in self.steps if s.report not in ("-", "sent")]
         return requests[-1].report if requests else "-"
 
     def why(self) -> str:
         """One line: why the phase failed (empty when it passed)."""
+        if self.skipped_after:
+            return f"not run: phase {self.skipped_after} failed before it (the robot is not "\
+                   "where it would start)"
         for step in self.steps:
             if not step.ok:
                 return f"{step.label}: {step.report}{' - ' + step.detail if step.detail else ''}"
@@ -158,7 +166,9 @@ class ScenarioResult:
                 "collisions", "result")
         rows = [(p.phase.name, p.report, f"{p.ended - p.started:.1f}", f"{p.distance:.2f}",
                  f"{p.min_clearance:.3f}" if math.isfinite(p.min_clearance) else "-",
-                 str(p.collisions), "ok" if p.passed else "FAILED") for p in self.phases]
+                 str(p.collisions),
+                 "ok" if p.passed else "skipped" if p.skipped_after else "FAILED")
+                for p in self.phases]
         widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
         lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip()
                  for row in [head, tuple("-" * w for w in widths), *rows]]
@@ -377,6 +387,13 @@ def run_scenario(scenario: Scenario, printer: Optional[Callable[[str], None]] = 
         script_start = runtime.time
         handles: dict[str, ExecHandle] = {}
         for number, phase in enumerate(scenario.phases, start=1):
+            failed = next((p.phase.name for p in result.phases if not p.passed), "")
+            if failed:
+                result.phases.append(PhaseResult(phase, started=runtime.time,
+                                                 ended=runtime.time, skipped_after=failed))
+                say(f"phase {number}/{len(scenario.phases)} {phase.name}: not run "
+                    f"({failed} failed)")
+                continue
             current["phase"] = f"phase {number}/{len(scenario.phases)} {phase.name}"
             say(f"{current['phase']}: {phase.description or phase.name}")
             played = _play_phase(phase, runtime, clients, handles, recorder, say)
