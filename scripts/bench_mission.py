@@ -29,8 +29,9 @@ sys.path.insert(0, str(REPO / "scripts"))
 
 from bench_common import machine_info  # noqa: E402
 
-PROCESSES_FACTOR = 2.0
-"""The process runtime's default cap (hilare_sim.processes.DEFAULT_REALTIME_FACTOR)."""
+PROCESSES_FACTOR = 0.5
+"""As ``hilare mission --processes`` (hilare.cli.PROCESSES_FACTOR): the nine processes fall
+behind /clock on two cores at 1x and 2x."""
 
 
 def _phases(result: Any) -> list[dict[str, Any]]:

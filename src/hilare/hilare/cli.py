@@ -50,6 +50,12 @@ def _scenario_run(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+PROCESSES_FACTOR = 0.5
+"""``hilare mission --processes``: half real time. The nine processes of a mission need more
+than the two cores of the reference machine at real time (measured 0.8x reached at 1x, with
+the sonar's segments older than Avoid's 0.5 s sensor timeout); at 0.5x every phase passes."""
+
+
 def _mission(args: argparse.Namespace) -> int:
     """Run a mission (the default lab mission unless a file is given): progress while it runs,
     a recording, the summary table per phase and a plot of the run."""
@@ -89,7 +95,8 @@ def _mission(args: argparse.Namespace) -> int:
           + (f", recording to {record}" if record else ""))
     try:
         result = run_scenario(mission, printer=print, processes=args.processes, record=record,
-                              realtime=args.realtime, progress_every=args.progress)
+                              realtime=args.realtime, progress_every=args.progress,
+                              realtime_factor=args.factor)
     except RecordingError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -284,6 +291,10 @@ def build_parser() -> argparse.ArgumentParser:
                          help="simulated time follows the wall clock")
     mission.add_argument("--processes", action="store_true",
                          help="start the simulator and each module in its own process")
+    mission.add_argument("--factor", type=float, default=PROCESSES_FACTOR, metavar="X",
+                         help="with --processes: the simulator runs at most X times faster "
+                         f"than real time (default {PROCESSES_FACTOR:g}: nine Python "
+                         "processes need about 1.3 of the two cores per simulated second)")
     mission.add_argument("--record", metavar="DIR",
                          help="recording directory (default: runs/<mission>_<date-time>)")
     mission.add_argument("--no-record", action="store_true", help="do not record (no plot)")
