@@ -23,6 +23,7 @@ from hilare.genom.transport import (
     check_fastdds_profile,
     use_fastdds_profile,
 )
+from hilare.testing import reserve_domain_id
 
 NS = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 DEFAULT_PORT_QUEUE = 512  # Fast DDS 2.14's SharedMemTransportDescriptor defaults
@@ -47,9 +48,29 @@ rclpy.shutdown()
 """
 
 
-def _probe(profile: str | None) -> dict[str, int]:
-    """The Fast DDS shared-memory files a fresh process maps once it has a node."""
+def _ports_in_use(domain: int) -> bool:
+    """Whether shared-memory port files of ``domain``'s range exist already (left by a killed
+    participant: Fast DDS opens an existing port file as it is, at its old size)."""
+    base = 7400 + 250 * domain
+    names = (n.removeprefix("fastrtps_port") for n in os.listdir("/dev/shm")
+             if n.startswith("fastrtps_port"))
+    return any(n.isdigit() and base <= int(n) < base + 250 for n in names)
+
+
+def _clean_domain() -> int:
+    """A domain reserved for this process with no port files left in its range."""
+    for _ in range(50):
+        domain = reserve_domain_id()
+        if not _ports_in_use(domain):
+            return domain
+    raise AssertionError("no ROS domain without stale Fast DDS port files in /dev/shm")
+
+
+def _probe(profile: str | None, domain: int) -> dict[str, int]:
+    """The Fast DDS shared-memory files a fresh process maps once it has a node, alone in
+    ``domain``."""
     env = os.environ.copy()
+    env["ROS_DOMAIN_ID"] = str(domain)
     env.pop(FASTDDS_PROFILES_ENV, None)
     if profile is not None:
         env[FASTDDS_PROFILES_ENV] = profile
@@ -58,10 +79,10 @@ def _probe(profile: str | None) -> dict[str, int]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _own_port_size(files: dict[str, int]) -> int:
+def _own_port_size(files: dict[str, int], domain: int) -> int:
     """The size of the participant's own unicast listening port (7400 + 250 × domain + ...),
     which grows with its port_queue_capacity."""
-    base = 7400 + 250 * int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    base = 7400 + 250 * domain
     sizes = [size for name, size in files.items()
              if name.startswith("fastrtps_port") and int(name.removeprefix("fastrtps_port"))
              >= base]
@@ -88,9 +109,13 @@ def test_profile_sets_a_large_shm_transport_and_keeps_udp() -> None:
 
 
 def test_profile_is_applied_to_a_participant_created_after_it() -> None:
-    default = _probe(None)
-    profiled = _probe(str(FASTDDS_PROFILE))
-    assert _own_port_size(profiled) > _own_port_size(default) * 4
+    # each probe alone in a domain of its own: a port file left in /dev/shm by a killed
+    # participant of the same domain is reopened at its old size (a CI run failed so)
+    default_domain, profiled_domain = _clean_domain(), _clean_domain()
+    default = _probe(None, default_domain)
+    profiled = _probe(str(FASTDDS_PROFILE), profiled_domain)
+    assert _own_port_size(profiled, profiled_domain) > \
+        _own_port_size(default, default_domain) * 4
     # this participant's own segment (others' mapped segments are those of its peers)
     assert max(profiled.values()) >= 16 * DEFAULT_SEGMENT
 
