@@ -131,8 +131,27 @@ def _curve_rates(
     return speed, turn, dspeed, dturn
 
 
+class _GeometryCaches:
+    """What both geometries keep once computed, derived from their ``rate_table``."""
+
+    @property
+    def rate_table(self) -> tuple[FloatArray, ...]:
+        """Rates on the grid; each geometry computes its own."""
+        raise NotImplementedError
+
+    @cached_property
+    def rate_interpolation(self) -> RateInterpolation:
+        """The rate table prepared for the limit checks (computed once)."""
+        return RateInterpolation.of(self.rate_table)
+
+    @cached_property
+    def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
+        """:func:`parameterize`'s answers on this geometry (filled as they are computed)."""
+        return {}
+
+
 @dataclass(frozen=True)
-class CurveGeometry:
+class CurveGeometry(_GeometryCaches):
     """A Bézier piece: the reference point moves along the curve."""
 
     piece: CurvePiece
@@ -169,16 +188,6 @@ class CurveGeometry:
         return (_table_grid(), *_curve_rates(*derivatives))
 
     @cached_property
-    def rate_interpolation(self) -> RateInterpolation:
-        """The rate table prepared for the limit checks (computed once)."""
-        return RateInterpolation.of(self.rate_table)
-
-    @cached_property
-    def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
-        """:func:`parameterize`'s answers on this geometry (filled as they are computed)."""
-        return {}
-
-    @cached_property
     def backwards(self) -> CurveGeometry:
         """The same curve run backwards in time (control points reversed), built once: the
         backward speed passes of the execution controller ask about it repeatedly."""
@@ -199,7 +208,7 @@ class CurveGeometry:
 
 
 @dataclass(frozen=True)
-class TurnGeometry:
+class TurnGeometry(_GeometryCaches):
     """A rotation on the spot by ``angle`` from ``start`` ([x, y, θ])."""
 
     start: FloatArray
@@ -227,16 +236,6 @@ class TurnGeometry:
     def rate_table(self) -> tuple[FloatArray, ...]:
         """Rates on the grid (computed once)."""
         return _table(self)
-
-    @cached_property
-    def rate_interpolation(self) -> RateInterpolation:
-        """The rate table prepared for the limit checks (computed once)."""
-        return RateInterpolation.of(self.rate_table)
-
-    @cached_property
-    def timing_memo(self) -> dict[tuple[object, ...], TimedPiece | str]:
-        """:func:`parameterize`'s answers on this geometry (filled as they are computed)."""
-        return {}
 
     @cached_property
     def end_linear_rates(self) -> tuple[float, float]:
