@@ -7,9 +7,14 @@ rear corner into the jamb (randomised sweep, seeds 1, 26, 44). Avoid therefore k
 geometry near the robot as points on a grid in the odometric frame (one per cell) and gives
 back those now *behind* the laser's line, which the node hands to the braking constraints only
 (``ObstacleSet.safety_points``): as obstacles of the potential field, unmatched with the map,
-they held the robot in front of a 1.05 m door. In front of the line the current scan is
-authoritative: each acquisition first clears the cells it sees, so what moved away is
-forgotten; a cell not seen again is forgotten after ``duration``. No rclpy here.
+they held the robot in front of a 1.05 m door. An acquisition clears a remembered cell only
+where it *shows free space* there (:func:`seen_free`): the cell, widened by its size and the
+range noise, lies inside the laser's field (the half-plane ahead of its line) and no current
+geometry in that bearing window is nearer than the cell, so the beams went past it. Cells
+beside the laser's line (grazing beams: a jamb tip edge-on, randomised sweep seed 26, was
+forgotten one scan after it was seen, then the rear corner swept into it) and cells occluded
+by nearer geometry are kept; what moved away is forgotten; a cell not seen again is
+forgotten after ``duration``. No rclpy here.
 """
 
 from __future__ import annotations
@@ -22,6 +27,9 @@ from hilare.models.geometry import Pose2D
 
 CELL = 0.05
 """[m] grid of the memory: segments are sampled at this spacing, one point kept per cell."""
+FREE_MARGIN = CELL
+"""[m] a cell counts as seen free when the beams within this of it, sideways, reach this far
+past it: the cell's half-diagonal (0.035 m) plus the laser's range noise (σ = 0.015 m)."""
 
 
 def _sample(segments: np.ndarray, points: np.ndarray, spacing: float) -> np.ndarray:
@@ -32,6 +40,55 @@ def _sample(segments: np.ndarray, points: np.ndarray, spacing: float) -> np.ndar
         t = np.linspace(0.0, 1.0, n + 1)
         out.append(np.column_stack([x1 + t * (x2 - x1), y1 + t * (y2 - y1)]))
     return np.concatenate(out)
+
+
+def _bearing_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """|a − b| of angles in [0, π]."""
+    return np.abs(np.remainder(a - b + math.pi, 2.0 * math.pi) - math.pi)
+
+
+def seen_free(cells: np.ndarray, segments: np.ndarray, points: np.ndarray,
+              reach: float, margin: float = FREE_MARGIN) -> np.ndarray:
+    """Which ``cells`` (P, 2) an acquisition shows free, all in the laser's frame (x ahead).
+
+    A cell is seen free when its bearing window (half-width ``atan(margin / r)`` at its range
+    ``r``) lies inside the 180° field ahead of the laser, ``r <= reach``, and nothing of the
+    acquisition (``segments`` (K, 4), ``points`` (M, 2)) lies in that window nearer than
+    ``r + margin``: no segment crosses the ray to ``r + margin`` and no sampled hit (the
+    segments every ``CELL``, their ends, the points) is in the window that near. Grazing beams
+    at the field's edge and occluded cells are not seen free.
+    """
+    cells = cells.reshape(-1, 2)
+    r = np.hypot(cells[:, 0], cells[:, 1])
+    bearing = np.arctan2(cells[:, 1], cells[:, 0])
+    window = np.arctan2(margin, r)
+    free = (np.abs(bearing) + window <= 0.5 * math.pi) & (r <= reach)
+    if not free.any():
+        return free
+    segments = segments.reshape(-1, 4)
+    hits = _sample(segments, points, CELL)
+    if len(hits):
+        hit_r = np.hypot(hits[:, 0], hits[:, 1])
+        hit_bearing = np.arctan2(hits[:, 1], hits[:, 0])
+        near = (_bearing_gap(bearing[:, None], hit_bearing[None, :]) <= window[:, None]) & (
+            hit_r[None, :] < (r + margin)[:, None])
+        free &= ~near.any(axis=1)
+    if len(segments) and free.any():
+        # a segment across the ray from the laser to r + margin (long walls between samples)
+        ends = cells * ((r + margin) / np.maximum(r, 1e-9))[:, None]
+        a, b = segments[:, :2], segments[:, 2:]
+        d = b - a
+
+        def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+            return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+        den = cross(ends[:, None, :], d[None, :, :])  # ray direction × segment direction
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = cross(a[None, :, :], d[None, :, :]) / den  # along the ray, 0..1
+            u = cross(a[None, :, :], ends[:, None, :]) / den  # along the segment, 0..1
+        crossed = (np.abs(den) > 1e-12) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
+        free &= ~crossed.any(axis=1)
+    return free
 
 
 class LaserMemory:
@@ -64,11 +121,13 @@ class LaserMemory:
         if acquired < self._last:
             self._cells.clear()  # the clock went back (a replay loop): start again
         self._last = acquired
-        if self._cells:  # the cells in the field of view are what this scan says
+        if self._cells:  # forget what this scan shows free (moved away), keep the rest
             keys = list(self._cells)
             xy = np.array([self._cells[k][:2] for k in keys])
-            local = pose.inverse().transform_points(xy)
-            seen = (local[:, 0] >= self.line_x) & (np.hypot(*local.T) <= self.reach)
+            mount = np.array([self.line_x, 0.0])  # the laser, on the robot's axis
+            seen = seen_free(pose.inverse().transform_points(xy) - mount,
+                             segments.reshape(-1, 4) - np.tile(mount, 2),
+                             points.reshape(-1, 2) - mount, self.reach)
             for k in np.flatnonzero(seen).tolist():
                 del self._cells[keys[k]]
         near = _sample(segments, points, CELL)

@@ -85,3 +85,57 @@ def test_safety_points_bind_the_braking_constraints_but_add_no_force() -> None:
     _, w_free, _ = field.safety_filter(0.0, -0.8, free, 0.0, -0.5, 0.05)
     _, w_safe, _ = field.safety_filter(0.0, -0.8, guarded, 0.0, -0.5, 0.05)
     assert w_free < -0.5 and w_safe > w_free
+
+
+def test_a_jamb_tip_beside_the_laser_line_is_kept_while_the_beams_graze_past_it() -> None:
+    # Sweep seed 26: a door jamb seen ahead came to lie just in front of the laser's line,
+    # where the 180° scan's edge beams run along the wall and hit it only farther on; taking
+    # the whole half-plane ahead as seen forgot the tip, and the rear corner swept into it.
+    memory = _memory()
+    tip = np.array([1.0, -0.6])
+    wall = np.array([[*tip, 1.0, -2.0]])  # the jamb, running away to the right
+    memory.remember(0.0, Pose2D(0.0, 0.0, 0.0), wall, NONE)
+    # 0.59 m on the tip is 1 cm ahead of the line (0.6 m off, bearing -89°); the beam at -89.5°
+    # meets the wall's line 1.15 m from the laser: the scan shows the wall from there only
+    step = 0.59
+    laser_x = 0.4 - 1e-3  # the scan's geometry as Laser gives it, in the robot frame
+    grazing = np.array([[laser_x + 0.01, -1.15, laser_x + 0.01, -2.0]])
+    memory.remember(0.1, Pose2D(step, 0.0, 0.0), grazing, NONE)
+    # 0.7 m farther the tip is beside the rear half of the body: it must come back
+    here = Pose2D(1.3, 0.0, 0.0)
+    kept = memory.behind(here, 0.2)
+    expected = here.inverse().transform_points(tip[None])[0]
+    assert kept.size and np.min(np.hypot(*(kept - expected).T)) <= CELL
+
+
+def test_only_a_scan_whose_beams_pass_a_cell_clears_it() -> None:
+    memory = _memory()
+    wall = np.array([[2.0, -0.32, 2.0, 0.28]])  # 1.6 m ahead of the laser
+    memory.remember(0.0, Pose2D(0.0, 0.0, 0.0), wall, NONE)
+    n = len(memory)
+    # a box now stands between laser and wall: the wall is occluded, not gone
+    box = np.array([[1.0, -0.5, 1.0, 0.5]])
+    memory.remember(0.1, Pose2D(0.0, 0.0, 0.0), box, NONE)
+    assert len(memory) > n
+    behind_box = Pose2D(2.4, 0.0, 0.0)
+    assert np.any(np.isclose(memory.behind(behind_box, 0.2)[:, 0], -0.4))
+    # the box gone and the wall gone too: beams reach past both, everything is forgotten
+    memory.remember(0.2, Pose2D(0.0, 0.0, 0.0), np.zeros((0, 4)), NONE)
+    assert len(memory) == 0
+    # a wall seen edge-on through a single point in its direction: the point occludes it
+    memory.remember(0.3, Pose2D(0.0, 0.0, 0.0), wall, NONE)
+    memory.remember(0.4, Pose2D(0.0, 0.0, 0.0), np.zeros((0, 4)), np.array([[1.0, 0.0]]))
+    assert np.any(np.isclose(memory.behind(behind_box, 0.5)[:, 0], -0.4))
+
+
+def test_seen_free_needs_the_whole_bearing_window_inside_the_field() -> None:
+    from hilare_avoid.memory import FREE_MARGIN, seen_free
+
+    # laser frame: ahead, on the edge of the field, behind, out of reach
+    cells = np.array([[1.0, 0.0], [FREE_MARGIN / 2, 1.0], [0.1, 1.0], [-0.5, 0.0], [9.0, 0.0]])
+    free = seen_free(cells, np.zeros((0, 4)), NONE, reach=8.0)
+    assert free.tolist() == [True, False, True, False, False]
+    # a hit at the cell's own range keeps it (seen again, not gone); beyond it does not
+    assert not seen_free(cells[:1], np.zeros((0, 4)), np.array([[1.0 + FREE_MARGIN / 2, 0.0]]),
+                         reach=8.0)[0]
+    assert seen_free(cells[:1], np.zeros((0, 4)), np.array([[1.2, 0.0]]), reach=8.0)[0]
