@@ -412,17 +412,113 @@ def segment_contact_candidates(
     return c.candidates(segments, np.ones(segments.shape[0], dtype=bool))
 
 
+SCALAR_SEGMENTS = 20
+"""Up to this many segments :func:`segment_geometry` loops in plain Python: a laser scan gives
+5-10, and per segment the scalar loop costs less than numpy's per-call overhead on (n, 6) arrays."""
+
+
 def segment_geometry(
     front: float, back: float, half_width: float, segments: FloatArray, horizon: float
 ) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
     """Distances and normals of every segment, and the contact candidates of those closer
-    than ``horizon``, from one pass over the vertex pairs (the Avoid cycle's hot loop)."""
-    if segments.shape[0] == 0:
+    than ``horizon``, from one pass over the vertex pairs (the Avoid cycle's hot loop).
+
+    The same numbers as :func:`segment_body_distances` and :func:`segment_contact_candidates`
+    (same formulas, same operation order); up to :data:`SCALAR_SEGMENTS` segments computed one
+    by one in floats, beyond that vectorised.
+    """
+    n = segments.shape[0]
+    if n == 0:
         empty = (np.empty(0), np.empty((0, 2)), np.empty((0, 2)))
         return np.empty(0), np.empty((0, 2)), empty
-    c = _SegmentCandidates(front, back, half_width, segments)
-    d, normal = c.distances(front, back, half_width, segments)
-    return d, normal, c.candidates(segments, d < horizon)
+    if n > SCALAR_SEGMENTS:
+        c = _SegmentCandidates(front, back, half_width, segments)
+        d, normal = c.distances(front, back, half_width, segments)
+        return d, normal, c.candidates(segments, d < horizon)
+    return _scalar_segment_geometry(front, back, half_width, segments, horizon)
+
+
+def _scalar_segment_geometry(
+    front: float, back: float, half_width: float, segments: FloatArray, horizon: float
+) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
+    # The float twin of _SegmentCandidates (distances, then candidates of the rows within
+    # ``horizon``): each expression is the numpy one, in the same order, so results agree.
+    corners = ((front, half_width), (-back, half_width), (-back, -half_width),
+               (front, -half_width))
+    lo_x, lo_y = -back, -half_width
+    dists: list[float] = []
+    normals: list[float] = []
+    gaps: list[float] = []
+    unit: list[float] = []
+    body: list[float] = []
+    sqrt = math.sqrt
+    for ax, ay, bx, by in segments.tolist():
+        ex, ey = bx - ax, by - ay
+        # the two segment ends against the box: clamped end − end
+        cx = ax if ax > lo_x else lo_x
+        cy = ay if ay > lo_y else lo_y
+        v0x = (cx if cx < front else front) - ax
+        v0y = (cy if cy < half_width else half_width) - ay
+        cx = bx if bx > lo_x else lo_x
+        cy = by if by > lo_y else lo_y
+        v1x = (cx if cx < front else front) - bx
+        v1y = (cy if cy < half_width else half_width) - by
+        vx = [v0x, v1x]
+        vy = [v0y, v1y]
+        dist2 = [v0x * v0x + v0y * v0y, v1x * v1x + v1y * v1y]
+        length2 = ex * ex + ey * ey
+        cross_lo, cross_hi = math.inf, -math.inf
+        # the four corners against the segment: corner − its projection
+        for qx, qy in corners:
+            rx, ry = qx - ax, qy - ay
+            t = (rx * ex + ry * ey) / length2
+            t = t if t > 0.0 else 0.0
+            t = t if t < 1.0 else 1.0
+            wx, wy = rx - t * ex, ry - t * ey
+            vx.append(wx)
+            vy.append(wy)
+            dist2.append(wx * wx + wy * wy)
+            cross = ex * ry - ey * rx
+            cross_lo = cross if cross < cross_lo else cross_lo
+            cross_hi = cross if cross > cross_hi else cross_hi
+        best = dist2.index(min(dist2))
+        # separating axis test: x extent, y extent, corners on both sides of the segment's line
+        touching = (
+            (ax if ax < bx else bx) <= front
+            and (ax if ax > bx else bx) >= lo_x
+            and (ay if ay < by else by) <= half_width
+            and (ay if ay > by else by) >= lo_y
+            and cross_lo <= 0.0
+            and cross_hi >= 0.0
+        )
+        if touching:
+            d = 0.0
+            # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
+            length = sqrt(length2)
+            sx, sy = -ey / length, ex / length
+            side = 1.0 if -(ax * sx + ay * sy) >= 0.0 else -1.0
+            normals += (side * sx, side * sy)
+        else:
+            d = sqrt(dist2[best])
+            safe = d if d > 0.0 else 1.0
+            normals += (vx[best] / safe, vy[best] / safe)
+        dists.append(d)
+        if d < horizon:
+            for i in range(6):
+                g = sqrt(dist2[i])
+                gaps.append(g)
+                if g > 0.0:
+                    unit += (vx[i] / g, vy[i] / g)
+                else:
+                    unit += (0.0, 0.0)
+            body += (ax + v0x, ay + v0y, bx + v1x, by + v1y)
+            for qx, qy in corners:
+                body += (qx, qy)
+    return (
+        np.array(dists),
+        np.array(normals).reshape(-1, 2),
+        (np.array(gaps), np.array(unit).reshape(-1, 2), np.array(body).reshape(-1, 2)),
+    )
 
 
 def body_distances(
@@ -446,6 +542,7 @@ def body_distances(
 
 __all__ = [
     "DEGENERATE_LENGTH",
+    "SCALAR_SEGMENTS",
     "BodyBox",
     "ObstacleSet",
     "as_rows",

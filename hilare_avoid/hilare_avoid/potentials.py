@@ -59,6 +59,16 @@ def segment_angles(segments: FloatArray, tie_band: float = 0.0) -> FloatArray:
     return phi
 
 
+def segment_angle(x1: float, y1: float, x2: float, y2: float, tie_band: float = 0.0) -> float:
+    """φ of one segment ``[x1, y1, x2, y2]``: :func:`segment_angles` for a single row, in floats
+    (the Avoid cycle's per-segment loop; same expressions, same order)."""
+    psi = math.atan2(y2 - y1, x2 - x1)
+    phi = (-psi + HALF_PI) % math.pi - HALF_PI   # into [−π/2, π/2)
+    if abs(abs(phi) - HALF_PI) <= max(tie_band, 1e-9):
+        return -HALF_PI if 0.5 * (y1 + y2) < 0.0 else HALF_PI
+    return phi
+
+
 # -- eq. 1.16: potentials -----------------------------------------------------------------------
 
 
@@ -117,6 +127,26 @@ def rotational_segment_forces(
         torque = np.zeros_like(f_y)
     else:
         torque = -phi * k2 * gap * gap
+    return f_y, torque
+
+
+def rotational_segment_force(
+    d: float,
+    phi: float,
+    d0: float,
+    k1: float,
+    k2: float,
+    classical: bool = False,
+    d_floor: float = 1e-3,
+) -> tuple[float, float]:
+    """``(F_y, F_φ)`` of one segment: :func:`rotational_segment_forces` in floats (eq. 1.18)."""
+    y = d if d > d_floor else d_floor
+    inside = d < d0
+    gap = d0 - y if inside else 0.0
+    barrier = k1 * (1.0 / y - 1.0 / d0) / (y * y)
+    weight = 1.0 if classical else phi * phi
+    f_y = barrier + weight * k2 * gap if inside else 0.0
+    torque = 0.0 if classical else -phi * k2 * gap * gap
     return f_y, torque
 
 
@@ -214,7 +244,9 @@ __all__ = [
     "non_collision_distance",
     "point_forces",
     "rotational_potential",
+    "rotational_segment_force",
     "rotational_segment_forces",
+    "segment_angle",
     "segment_angles",
     "steering_potential",
 ]

@@ -157,7 +157,7 @@ class ForceField:
         """Σ eq. 1.18 over segments and Σ §1.7.3 point forces over points (eq. 1.19)."""
         p = self.params
         body = self.body
-        force = np.zeros(2)
+        fx = fy = 0.0
         torque = 0.0
         min_distance = math.inf
         active = 0
@@ -171,21 +171,28 @@ class ForceField:
             d, normal, (gaps, normals, contacts) = segment_geometry(
                 body.front, body.back, body.half_width, segs, self.stop_horizon
             )
-            min_distance = float(d.min())
             near_contacts.append(contacts)
             near_normals.append(normals)
             near_gaps.append(gaps)
-            d0 = np.where(obstacles.segment_known, d0_known, d0_unknown)
-            near = d < d0
-            if near.any():
-                k1 = np.where(obstacles.segment_known[near], k1_known, self._k1_unknown)
-                phi = potentials.segment_angles(segs[near], p.phi_tie_band)
-                f_y, tau = potentials.rotational_segment_forces(
-                    d[near], phi, d0[near], k1, p.k2, self.classical, p.d_floor
-                )
-                force += f_y @ normal[near]
-                torque += float(tau.sum())
-                active += int(near.sum())
+            distances = d.tolist()
+            min_distance = min(distances)
+            # a handful of segments per scan: one float loop beats numpy's per-call overhead
+            for i, (di, known) in enumerate(
+                zip(distances, obstacles.segment_known.tolist(), strict=True)
+            ):
+                clearance = d0_known if known else d0_unknown
+                if di < clearance:
+                    x1, y1, x2, y2 = segs[i].tolist()
+                    f_y, tau = potentials.rotational_segment_force(
+                        di, potentials.segment_angle(x1, y1, x2, y2, p.phi_tie_band), clearance,
+                        k1_known if known else self._k1_unknown, p.k2, self.classical,
+                        p.d_floor,
+                    )
+                    nx, ny = normal[i].tolist()
+                    fx += f_y * nx
+                    fy += f_y * ny
+                    torque += tau
+                    active += 1
         if pts.shape[0]:
             d, normal, contact = point_body_contacts(body.front, body.back, body.half_width, pts)
             min_distance = min(min_distance, float(d.min()))
@@ -200,7 +207,9 @@ class ForceField:
                 f_n = potentials.point_forces(
                     d[near], d0[near], k1, p.k2, p.point_potential, p.d_floor
                 )
-                force += f_n @ normal[near]
+                point_force = (f_n @ normal[near]).tolist()
+                fx += point_force[0]
+                fy += point_force[1]
                 active += int(near.sum())
         safety = obstacles.safety_points
         if safety.shape[0]:
@@ -221,8 +230,8 @@ class ForceField:
         else:
             contacts, normals, gaps = np.empty((0, 2)), np.empty((0, 2)), np.empty(0)
         return Repulsion(
-            force, torque, min_distance, active, contacts, normals, gaps, segs, pts, body,
-            p.braking_band_margin,
+            np.array([fx, fy]), torque, min_distance, active, contacts, normals, gaps, segs, pts,
+            body, p.braking_band_margin,
         )
 
     def control_point(self, pose: Pose2D) -> FloatArray:

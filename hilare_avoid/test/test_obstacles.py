@@ -8,12 +8,14 @@ import shapely
 from shapely.geometry import Polygon
 
 from hilare_avoid.obstacles import (
+    SCALAR_SEGMENTS,
     BodyBox,
     ObstacleSet,
     body_distances,
     point_body_distances,
     segment_body_distances,
     segment_contact_candidates,
+    segment_geometry,
 )
 
 FRONT, BACK, HALF_WIDTH = 0.45, 0.45, 0.375
@@ -74,6 +76,31 @@ def test_contact_candidates_hold_the_closest_pair() -> None:
     # every candidate body point of a pair apart lies on the body outline
     outside = gaps > 0.0
     assert np.all(shapely.distance(BODY.exterior, shapely.points(points[outside])) < 1e-9)
+
+
+@pytest.mark.parametrize("count", [1, 3, SCALAR_SEGMENTS, SCALAR_SEGMENTS + 1, 60])
+def test_segment_geometry_equals_the_vectorised_reference(count: int) -> None:
+    # the float loop (up to SCALAR_SEGMENTS) and the numpy path give the reference's numbers
+    rng = np.random.default_rng(11 + count)
+    horizon = 0.6
+    touched = 0
+    for _ in range(40):
+        segments = rng.uniform(-1.5, 1.5, (count, 4))
+        d, normal, (gaps, normals, points) = segment_geometry(
+            FRONT, BACK, HALF_WIDTH, segments, horizon
+        )
+        d_ref, normal_ref = segment_body_distances(FRONT, BACK, HALF_WIDTH, segments)
+        gaps_ref, normals_ref, points_ref = segment_contact_candidates(
+            FRONT, BACK, HALF_WIDTH, segments
+        )
+        near = np.repeat(d_ref < horizon, 6)
+        np.testing.assert_allclose(d, d_ref, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(normal, normal_ref, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(gaps, gaps_ref[near], rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(normals, normals_ref[near], rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(points, points_ref[near], rtol=0.0, atol=1e-12)
+        touched += int((d == 0.0).sum())
+    assert touched > 0                      # the sample does include intersecting segments
 
 
 def test_body_distances_dispatches_on_the_shape_and_refuses_others() -> None:

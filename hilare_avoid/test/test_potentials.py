@@ -134,3 +134,33 @@ def test_effective_clearance_shrinks_as_the_robot_turns_parallel() -> None:
     assert np.all(np.diff(clearance) < 0.0)
     f_y, _ = potentials.rotational_segment_forces(clearance, phi, D0, K1, P.k2)
     np.testing.assert_allclose(f_y, 0.1 * P.K_g, rtol=1e-6)
+
+
+def test_the_float_segment_angle_equals_the_vectorised_one() -> None:
+    rng = np.random.default_rng(12)
+    segments = rng.uniform(-2.0, 2.0, (2000, 4))
+    segments[:200, 2] = segments[:200, 0]          # squarely faced: the tie rule applies
+    for tie_band in (0.0, 0.05):
+        expected = potentials.segment_angles(segments, tie_band)
+        got = [potentials.segment_angle(*row, tie_band) for row in segments.tolist()]
+        np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("classical", [False, True])
+def test_the_float_segment_force_equals_the_vectorised_one(classical: bool) -> None:
+    rng = np.random.default_rng(13)
+    d = np.concatenate([rng.uniform(0.0, 1.2, 2000), [0.0, 1e-4, P.d_floor, D0]])
+    phi = rng.uniform(-0.5 * math.pi, 0.5 * math.pi, d.size)
+    d0 = rng.choice([D0, 0.25, 0.47], d.size)
+    k1 = np.asarray([P.k1_for(x) for x in d0])
+    f_ref, tau_ref = potentials.rotational_segment_forces(
+        d, phi, d0, k1, P.k2, classical, P.d_floor
+    )
+    got = [
+        potentials.rotational_segment_force(*args, P.k2, classical, P.d_floor)
+        for args in zip(d.tolist(), phi.tolist(), d0.tolist(), k1.tolist(), strict=True)
+    ]
+    f_got, tau_got = np.array(got).T
+    np.testing.assert_allclose(f_got, f_ref, rtol=1e-15, atol=0.0)
+    np.testing.assert_allclose(tau_got, tau_ref, rtol=1e-15, atol=0.0)
+    assert (f_ref > 0.0).any() and (f_ref == 0.0).any()   # both sides of d0 sampled
