@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike
 
 from hilare.models.geometry import FloatArray
 from hilare.models.kinematics import LimitsLike, saturate
+from hilare_avoid.obstacles import SCALAR_SEGMENTS
 
 
 def force_to_command(
@@ -81,28 +82,70 @@ def free_travel(
         in_band = (np.abs(points[:, 1]) <= half_width) & (x >= -trail)
         if in_band.any():
             best = min(best, float(np.maximum(x[in_band] - lead, 0.0).min()))
-    if segments.shape[0]:
-        x1, y1 = sign * segments[:, 0], segments[:, 1]
-        x2, y2 = sign * segments[:, 2], segments[:, 3]
+    if segments.shape[0] > SCALAR_SEGMENTS:
+        best = min(best, _segment_free_travel(half_width, segments, sign, lead, trail))
+    elif segments.shape[0]:
+        best = min(best, _scalar_segment_free_travel(half_width, segments, sign, lead, trail))
+    return best
+
+
+def _segment_free_travel(
+    half_width: float, segments: FloatArray, sign: float, lead: float, trail: float
+) -> float:
+    """The segments' part of :func:`free_travel`, vectorised (the reference)."""
+    best = math.inf
+    x1, y1 = sign * segments[:, 0], segments[:, 1]
+    x2, y2 = sign * segments[:, 2], segments[:, 3]
+    dy = y2 - y1
+    flat = np.abs(dy) < 1e-12
+    safe = np.where(flat, 1.0, dy)
+    # parameter range of the part inside |y| ≤ half_width
+    ta = (-half_width - y1) / safe
+    tb = (half_width - y1) / safe
+    lo_raw, hi_raw = np.minimum(ta, tb), np.maximum(ta, tb)
+    keep = np.where(flat, np.abs(y1) <= half_width, (lo_raw <= 1.0) & (hi_raw >= 0.0))
+    t_lo = np.where(flat, 0.0, np.minimum(np.maximum(lo_raw, 0.0), 1.0))
+    t_hi = np.where(flat, 1.0, np.minimum(np.maximum(hi_raw, 0.0), 1.0))
+    if keep.any():
+        dx = x2 - x1
+        xa = x1 + t_lo * dx
+        xb = x1 + t_hi * dx
+        near = np.minimum(xa, xb)[keep]
+        far = np.maximum(xa, xb)[keep]
+        ahead = far >= -trail
+        if ahead.any():
+            best = float(np.maximum(near[ahead] - lead, 0.0).min())
+    return best
+
+
+def _scalar_segment_free_travel(
+    half_width: float, segments: FloatArray, sign: float, lead: float, trail: float
+) -> float:
+    # The float twin of _segment_free_travel (same expressions, same order), for a few segments.
+    best = math.inf
+    for raw_x1, y1, raw_x2, y2 in segments.tolist():
+        x1, x2 = sign * raw_x1, sign * raw_x2
         dy = y2 - y1
-        flat = np.abs(dy) < 1e-12
-        safe = np.where(flat, 1.0, dy)
-        # parameter range of the part inside |y| ≤ half_width
-        ta = (-half_width - y1) / safe
-        tb = (half_width - y1) / safe
-        lo_raw, hi_raw = np.minimum(ta, tb), np.maximum(ta, tb)
-        keep = np.where(flat, np.abs(y1) <= half_width, (lo_raw <= 1.0) & (hi_raw >= 0.0))
-        t_lo = np.where(flat, 0.0, np.minimum(np.maximum(lo_raw, 0.0), 1.0))
-        t_hi = np.where(flat, 1.0, np.minimum(np.maximum(hi_raw, 0.0), 1.0))
-        if keep.any():
-            dx = x2 - x1
-            xa = x1 + t_lo * dx
-            xb = x1 + t_hi * dx
-            near = np.minimum(xa, xb)[keep]
-            far = np.maximum(xa, xb)[keep]
-            ahead = far >= -trail
-            if ahead.any():
-                best = min(best, float(np.maximum(near[ahead] - lead, 0.0).min()))
+        if abs(dy) < 1e-12:
+            if not abs(y1) <= half_width:
+                continue
+            t_lo, t_hi = 0.0, 1.0
+        else:
+            ta = (-half_width - y1) / dy
+            tb = (half_width - y1) / dy
+            lo_raw, hi_raw = (ta, tb) if ta < tb else (tb, ta)
+            if not (lo_raw <= 1.0 and hi_raw >= 0.0):
+                continue
+            t_lo = 0.0 if lo_raw < 0.0 else lo_raw     # within [0, 1] since lo_raw ≤ 1
+            t_hi = 1.0 if hi_raw > 1.0 else hi_raw     # within [0, 1] since hi_raw ≥ 0
+        dx = x2 - x1
+        xa = x1 + t_lo * dx
+        xb = x1 + t_hi * dx
+        near, far = (xa, xb) if xa < xb else (xb, xa)
+        if far >= -trail:
+            gap = near - lead
+            gap = gap if gap > 0.0 else 0.0
+            best = gap if gap < best else best
     return best
 
 
@@ -122,7 +165,13 @@ def braking_speed_cap(free_distance: float, a_max: float, d_stop: float,
     ``√(2 a_max max(0, d_front − d_stop))`` for an immediate reaction, less with a delay."""
     if math.isinf(free_distance):
         return math.inf
-    return float(stoppable_speed(a_max, free_distance - d_stop, latency))
+    # stoppable_speed for one gap, in floats (a numpy call on scalars costs microseconds)
+    gap = free_distance - d_stop
+    gap = gap if gap > 0.0 else 0.0
+    if latency <= 0.0:
+        return math.sqrt(2.0 * a_max * gap)
+    reaction = a_max * latency
+    return math.sqrt(reaction * reaction + 2.0 * a_max * gap) - reaction
 
 
 def closing_constraints(
@@ -149,11 +198,16 @@ def closing_constraints(
     Returns:
         ``A`` (k, 2) and ``c`` (k,).
     """
-    a = -normals[:, 0]
-    b = normals[:, 0] * contacts[:, 1] - normals[:, 1] * contacts[:, 0]
+    if normals.shape[0] == 0:
+        return np.empty((0, 2)), np.empty(0)
+    rows = np.empty((normals.shape[0], 2))   # (np.column_stack costs more than the arithmetic)
+    a = rows[:, 0]
+    b = rows[:, 1]
+    np.negative(normals[:, 0], out=a)
+    np.subtract(normals[:, 0] * contacts[:, 1], normals[:, 1] * contacts[:, 0], out=b)
     decel = braking_share * (np.abs(a) * limits.a_max + np.abs(b) * limits.alpha_max)
     bound = stoppable_speed(decel, gaps - d_stop, latency)
-    return np.column_stack((a, b)), bound
+    return rows, bound
 
 
 def safe_command(
@@ -174,21 +228,29 @@ def safe_command(
     a_mat, bound = constraints
     vm, wm = limits.v_max, limits.w_max
     v_lo, v_hi, w_lo, w_hi = reachable if reachable is not None else (-vm, vm, -wm, wm)
-    lo = np.array([v_lo / vm, w_lo / wm])
-    hi = np.array([v_hi / vm, w_hi / wm])
-    x0 = np.array(
-        [min(max(v_cmd / vm, lo[0]), hi[0]), min(max(w_cmd / wm, lo[1]), hi[1])]
-    )
-    if a_mat.shape[0]:
-        scaled = a_mat * np.array([vm, wm])
-        # only the constraints that some command in the box could violate
-        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]])
-        keep = (scaled @ corners.T).max(axis=1) > bound + 1e-12
-        scaled, bound = scaled[keep], bound[keep]
-    else:
-        scaled, bound = np.empty((0, 2)), np.empty(0)
-    if scaled.shape[0] == 0 or bool(np.all(scaled @ x0 <= bound + 1e-12)):
-        return float(x0[0] * vm), float(x0[1] * wm)
+    lo0, lo1, hi0, hi1 = v_lo / vm, w_lo / wm, v_hi / vm, w_hi / wm
+    x0v = min(max(v_cmd / vm, lo0), hi0)
+    x0w = min(max(w_cmd / wm, lo1), hi1)
+    if a_mat.shape[0] == 0:
+        return float(x0v * vm), float(x0w * wm)
+    scaled_v = a_mat[:, 0] * vm
+    scaled_w = a_mat[:, 1] * wm
+    # only the constraints that some command in the box could violate: a linear function is
+    # largest over the box at a corner, the v and ω terms each at their own end
+    worst = np.maximum(scaled_v * lo0, scaled_v * hi0)
+    worst += np.maximum(scaled_w * lo1, scaled_w * hi1)
+    keep = worst > bound + 1e-12
+    if not keep.any():
+        return float(x0v * vm), float(x0w * wm)
+    scaled = np.empty((a_mat.shape[0], 2))
+    scaled[:, 0] = scaled_v
+    scaled[:, 1] = scaled_w
+    scaled, bound = scaled[keep], bound[keep]
+    if bool(np.all(scaled[:, 0] * x0v + scaled[:, 1] * x0w <= bound + 1e-12)):
+        return float(x0v * vm), float(x0w * wm)
+    lo = np.array([lo0, lo1])
+    hi = np.array([hi0, hi1])
+    x0 = np.array([x0v, x0w])
     box = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     box_rhs = np.array([hi[0], -lo[0], hi[1], -lo[1]])
     rows = np.vstack((scaled, box))

@@ -260,18 +260,23 @@ def point_body_contacts(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """:func:`point_body_distances` plus the closest body point of each (m, 2)."""
     px, py = points[:, 0], points[:, 1]
-    cx = np.minimum(np.maximum(px, -back), front)
-    cy = np.minimum(np.maximum(py, -half_width), half_width)
+    closest = np.empty_like(points)   # (np.column_stack costs more than the arithmetic)
+    cx, cy = closest[:, 0], closest[:, 1]
+    np.minimum(np.maximum(px, -back), front, out=cx)
+    np.minimum(np.maximum(py, -half_width), half_width, out=cy)
     dx, dy = cx - px, cy - py
     d = np.hypot(dx, dy)
     normal = np.empty_like(points)
     inside = d <= 0.0
-    safe = np.where(inside, 1.0, d)
-    normal[:, 0] = dx / safe
-    normal[:, 1] = dy / safe
     if inside.any():
+        safe = np.where(inside, 1.0, d)
+        np.divide(dx, safe, out=normal[:, 0])
+        np.divide(dy, safe, out=normal[:, 1])
         normal[inside] = _escape_normals(front, back, half_width, points[inside])
-    return d, normal, np.column_stack((cx, cy))
+    else:
+        np.divide(dx, d, out=normal[:, 0])
+        np.divide(dy, d, out=normal[:, 1])
+    return d, normal, closest
 
 
 def _escape_normals(front: float, back: float, half_width: float, pts: FloatArray) -> FloatArray:

@@ -218,9 +218,18 @@ def hyperbolic_attraction(
     The magnitude ``K_g d_g/√(d_g² + R_h²)`` rises from 0 at the goal (slope K_g/R_h) toward
     K_g, and equals ``K_g ζ`` at ``d_g = d_m`` when ``R_h = d_m √(1/ζ² − 1)``.
     """
-    delta = np.asarray(position, dtype=np.float64) - np.asarray(goal, dtype=np.float64)
-    dist2 = float(delta @ delta)
-    return np.asarray(-K_g * delta / math.sqrt(dist2 + R_h * R_h))
+    x, y = np.asarray(position, dtype=np.float64).tolist()
+    gx, gy = np.asarray(goal, dtype=np.float64).tolist()
+    return np.array(hyperbolic_attraction_xy(x, y, gx, gy, K_g, R_h))
+
+
+def hyperbolic_attraction_xy(
+    x: float, y: float, gx: float, gy: float, K_g: float, R_h: float  # noqa: N803
+) -> tuple[float, float]:
+    """:func:`hyperbolic_attraction` at ``(x, y)`` toward ``(gx, gy)``, in floats (eq. 1.21)."""
+    dx, dy = x - gx, y - gy
+    root = math.sqrt(dx * dx + dy * dy + R_h * R_h)
+    return -K_g * dx / root, -K_g * dy / root
 
 
 def hyperbolic_potential(distance: ArrayLike, K_g: float, R_h: float) -> FloatArray:  # noqa: N803
@@ -240,6 +249,7 @@ __all__ = [
     "barrier_potential",
     "effective_clearance",
     "hyperbolic_attraction",
+    "hyperbolic_attraction_xy",
     "hyperbolic_potential",
     "non_collision_distance",
     "point_forces",

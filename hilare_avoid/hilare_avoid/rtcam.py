@@ -252,20 +252,23 @@ class ForceField:
         """(v, ω, world resultant, speed cap) for the control point attracted to ``target``."""
         p = self.params
         c, s = math.cos(pose.theta), math.sin(pose.theta)
-        q = self.control_point(pose)
-        attraction = potentials.hyperbolic_attraction(q, target, p.K_g, p.R_h)
+        lc = p.control_point
+        tx, ty = target.tolist()
+        ax, ay = potentials.hyperbolic_attraction_xy(
+            pose.x + lc * c, pose.y + lc * s, tx, ty, p.K_g, p.R_h
+        )
         # robot-frame resultant: attraction rotated in, repulsion as is, damping (Annex C.2)
-        f_robot = np.array(
-            [c * attraction[0] + s * attraction[1], -s * attraction[0] + c * attraction[1]]
-        )
-        f_robot += rep.force
+        rx, ry = rep.force.tolist()
+        fx = (c * ax + s * ay) + rx
+        fy = (-s * ax + c * ay) + ry
         if p.k_v > 0.0:
-            f_robot += command.damping_force(v, w, p.control_point, p.k_v)
-        v_cmd, w_cmd = command.force_to_command(
-            (float(f_robot[0]), float(f_robot[1])), rep.torque, p.kappa_v, p.kappa_w, kappa_tau
-        )
+            # −k_v q̇ of command.damping_force, in floats
+            fx += -p.k_v * v
+            fy += -p.k_v * lc * w
+        v_cmd, w_cmd = command.force_to_command((fx, fy), rep.torque, p.kappa_v, p.kappa_w,
+                                                kappa_tau)
         v_out, w_out, v_cap = self.safety_filter(v_cmd, w_cmd, rep, v, w, dt)
-        world = np.array([c * f_robot[0] - s * f_robot[1], s * f_robot[0] + c * f_robot[1]])
+        world = np.array([c * fx - s * fy, s * fx + c * fy])
         return v_out, w_out, world, v_cap
 
     def safety_filter(
@@ -309,7 +312,8 @@ class ForceField:
     def to_world(self, pose: Pose2D, vector: FloatArray) -> tuple[float, float]:
         """A robot-frame vector in the world frame."""
         c, s = math.cos(pose.theta), math.sin(pose.theta)
-        return (c * vector[0] - s * vector[1], s * vector[0] + c * vector[1])
+        x, y = vector.tolist()
+        return (c * x - s * y, s * x + c * y)
 
     def well_detector(self) -> PotentialWellDetector:
         """A detector configured from the params (eq. 1.22/1.23)."""
@@ -388,13 +392,16 @@ class RtCam:
         """
         check_step_inputs(pose, v, w, dt, now)
         goal = np.asarray(goal_xy, dtype=np.float64).reshape(-1)
-        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
+        if goal.shape != (2,):
+            raise ValueError(f"goal_xy must be two finite numbers, got {goal_xy!r}")
+        gx, gy = goal.tolist()
+        if not (math.isfinite(gx) and math.isfinite(gy)):
             raise ValueError(f"goal_xy must be two finite numbers, got {goal_xy!r}")
         p = self.params
         self._travelled += abs(v) * dt
         rep = self.field.repulsion(obstacles, self._travelled)
-        q = self.field.control_point(pose)
-        at_goal = float(np.hypot(*(q - goal))) <= p.goal_tolerance
+        qx, qy = self.field.control_point(pose).tolist()
+        at_goal = math.hypot(qx - gx, qy - gy) <= p.goal_tolerance
         well = self.detector.update(now, v, dt, pose, suppress=at_goal)
         if self._status == RUNNING:
             if at_goal:
@@ -409,8 +416,7 @@ class RtCam:
         else:
             v_out, w_out = self.field.brake(v, w, dt)
             world = np.asarray(self.field.to_world(pose, rep.force))
-        return self._output(pose, rep, world, v_out, w_out, (float(goal[0]), float(goal[1])),
-                            v_cap, obstacles.rejected)
+        return self._output(pose, rep, world, v_out, w_out, (gx, gy), v_cap, obstacles.rejected)
 
     def repel(
         self,
@@ -458,14 +464,15 @@ class RtCam:
         rejected: int,
     ) -> AvoidOutput:
         d0_known, d0_unknown = self.field.clearances(self._travelled)
-        repulsion = self.field.to_world(pose, rep.force)
+        fx, fy = rep.force.tolist()
+        wx, wy = world.tolist()
         return AvoidOutput(
             v=v_out,
             w=w_out,
-            force=(float(world[0]), float(world[1])),
+            force=(wx, wy),
             torque=rep.torque,
-            repulsion=(float(repulsion[0]), float(repulsion[1])),
-            repulsion_norm=float(np.hypot(*rep.force)),
+            repulsion=self.field.to_world(pose, rep.force),
+            repulsion_norm=math.hypot(fx, fy),
             min_distance=rep.min_distance,
             active_obstacles=rep.active,
             status=self._status,

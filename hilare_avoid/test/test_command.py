@@ -8,7 +8,11 @@ import pytest
 from hilare.models import kinematics
 from hilare.models.geometry import Pose2D
 from hilare_avoid import command
-from hilare_avoid.obstacles import segment_body_distances, segment_contact_candidates
+from hilare_avoid.obstacles import (
+    SCALAR_SEGMENTS,
+    segment_body_distances,
+    segment_contact_candidates,
+)
 
 FRONT, BACK, HALF_WIDTH = 0.45, 0.45, 0.375
 
@@ -42,10 +46,40 @@ def test_free_travel_sees_only_the_swept_band_in_the_direction_of_motion() -> No
     assert math.isinf(command.free_travel(FRONT, BACK, HALF_WIDTH, segments[1:2], points[:0], True))
 
 
+def test_the_float_free_travel_equals_the_vectorised_reference() -> None:
+    # up to SCALAR_SEGMENTS segments free_travel loops in floats; the numpy path is the reference
+    rng = np.random.default_rng(14)
+    finite = 0
+    for _ in range(400):
+        n = int(rng.integers(1, SCALAR_SEGMENTS + 1))
+        segments = rng.uniform(-3.0, 3.0, (n, 4))
+        flat = rng.random(n) < 0.2
+        segments[flat, 3] = segments[flat, 1]            # parallel to the band: the flat case
+        for forward in (True, False):
+            sign = 1.0 if forward else -1.0
+            lead, trail = (FRONT, BACK) if forward else (BACK, FRONT)
+            got = command.free_travel(FRONT, BACK, HALF_WIDTH, segments, np.empty((0, 2)),
+                                      forward)
+            expected = command._segment_free_travel(HALF_WIDTH, segments, sign, lead, trail)
+            assert got == expected or (math.isinf(got) and math.isinf(expected))
+            finite += math.isfinite(got)
+    assert 100 < finite < 800        # both outcomes sampled
+
+
 def test_braking_cap_is_the_braking_parabola() -> None:
     assert command.braking_speed_cap(0.32, 0.3, 0.05) == pytest.approx(math.sqrt(2 * 0.3 * 0.27))
     assert command.braking_speed_cap(0.03, 0.3, 0.05) == 0.0
     assert math.isinf(command.braking_speed_cap(math.inf, 0.3, 0.05))
+
+
+def test_the_braking_cap_is_the_stoppable_speed_of_the_free_distance() -> None:
+    rng = np.random.default_rng(15)
+    free = rng.uniform(-0.2, 3.0, 500)
+    for latency in (0.0, 0.15):
+        expected = command.stoppable_speed(0.3, free - 0.05, latency)
+        got = [command.braking_speed_cap(f, 0.3, 0.05, latency) for f in free.tolist()]
+        np.testing.assert_allclose(got, expected, rtol=1e-15, atol=0.0)
+    assert math.isinf(command.braking_speed_cap(math.inf, 0.3, 0.05, 0.15))
 
 
 def test_safe_command_keeps_a_feasible_command_and_the_rest_is_always_feasible(profile) -> None:

@@ -164,3 +164,12 @@ def test_the_float_segment_force_equals_the_vectorised_one(classical: bool) -> N
     np.testing.assert_allclose(f_got, f_ref, rtol=1e-15, atol=0.0)
     np.testing.assert_allclose(tau_got, tau_ref, rtol=1e-15, atol=0.0)
     assert (f_ref > 0.0).any() and (f_ref == 0.0).any()   # both sides of d0 sampled
+
+
+def test_the_float_attraction_equals_the_array_one() -> None:
+    rng = np.random.default_rng(16)
+    for x, y, gx, gy in rng.uniform(-5.0, 5.0, (200, 4)).tolist():
+        got = potentials.hyperbolic_attraction_xy(x, y, gx, gy, P.K_g, P.R_h)
+        delta = np.array([x - gx, y - gy])
+        expected = -P.K_g * delta / math.sqrt(float(delta @ delta) + P.R_h**2)
+        np.testing.assert_allclose(got, expected, rtol=1e-15, atol=1e-300)
