@@ -23,6 +23,7 @@ Lengths are in metres; the turning radius R scales everything (the words are sol
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,19 +86,22 @@ class _GoalFromCircles:
 
     ``xi_minus, eta_minus`` = (x − sin φ, y − 1 + cos φ) with their norm and bearing (8.1,
     8.3, 8.9); ``xi_plus, eta_plus`` = (x + sin φ, y − 1 − cos φ) (8.2, 8.7, 8.8, 8.10, 8.11),
-    with the norm of the first ``forward`` entries (8.7 and 8.11 see forward inputs only).
-    The same operations as each formula did on its own, so the same rounding.
+    with the norm of the first ``forward`` entries (8.7 and 8.11 see forward inputs only), and
+    ``square_plus`` = xi_plus² + eta_plus² (what 8.2 compares with 4). The same operations as
+    each formula did on its own, so the same rounding. ``sin_p, cos_p``: sin φ and cos φ of
+    the stacked headings (±φ: given by the caller from those of φ, sin being odd and cos even
+    bit for bit).
     """
 
-    def __init__(self, x: FloatArray, y: FloatArray, phi: FloatArray, forward: int) -> None:
-        sin_p, cos_p = np.sin(phi), np.cos(phi)
-        self.phi = phi
+    def __init__(self, x: FloatArray, y: FloatArray, sin_p: FloatArray, cos_p: FloatArray,
+                 forward: int) -> None:
         self.xi_minus = x - sin_p
         self.eta_minus = y - 1.0 + cos_p
         self.norm_minus = np.hypot(self.xi_minus, self.eta_minus)
         self.bearing_minus = np.arctan2(self.eta_minus, self.xi_minus)
         self.xi_plus = x + sin_p
         self.eta_plus = y - 1.0 - cos_p
+        self.square_plus = self.xi_plus * self.xi_plus + self.eta_plus * self.eta_plus
         self.norm_plus_forward = np.hypot(self.xi_plus[:forward], self.eta_plus[:forward])
 
 
@@ -108,8 +112,8 @@ def _lp_sp_lp(phi: FloatArray, norm: FloatArray, bearing: FloatArray) -> Formula
     return (t >= -_ZERO) & (v >= -_ZERO), t, u, v
 
 
-def _lp_sp_rp(phi: FloatArray, xi: FloatArray, eta: FloatArray) -> Formula:  # 8.2
-    u1 = xi * xi + eta * eta
+def _lp_sp_rp(phi: FloatArray, xi: FloatArray, eta: FloatArray, u1: FloatArray
+              ) -> Formula:  # 8.2, u1 = xi² + eta²
     ok = u1 >= 4.0
     u = np.sqrt(np.maximum(u1 - 4.0, 0.0))
     t = _mod2pi(np.arctan2(eta, xi) + np.arctan2(2.0, u))
@@ -126,15 +130,8 @@ def _lp_rm_l(phi: FloatArray, norm: FloatArray, bearing: FloatArray) -> Formula:
     return ok & (t >= -_ZERO) & (u <= _ZERO), t, u, v
 
 
-def _tau_omega(
-    u: FloatArray, v: FloatArray, xi: FloatArray, eta: FloatArray, phi: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    delta = _mod2pi(u - v)
-    cos_u, cos_delta = np.cos(u), np.cos(delta)
-    a = np.sin(u) - np.sin(delta)
-    b = cos_u - cos_delta - 1.0
-    t1 = np.arctan2(eta * a - xi * b, xi * a + eta * b)
-    t2 = 2.0 * (cos_delta - np.cos(v) - cos_u) + 3.0
+def _tau_and_omega(t1: FloatArray, t2: FloatArray, u: FloatArray, v: FloatArray,
+                   phi: FloatArray) -> tuple[FloatArray, FloatArray]:
     tau = np.where(t2 < 0.0, _mod2pi(t1 + PI), _mod2pi(t1))
     return tau, _mod2pi(tau - u + v - phi)
 
@@ -145,7 +142,15 @@ def _lp_rup_lum_rm(
     rho = 0.25 * (2.0 + norm)
     ok = rho <= 1.0
     u = np.arccos(np.clip(rho, -1.0, 1.0))
-    t, v = _tau_omega(u, -u, xi, eta, phi)
+    # τ, ω of [Reeds 90] with v = −u: cos v = cos u (cos is even, bit for bit)
+    v = -u
+    delta = _mod2pi(u - v)
+    cos_u, cos_delta = np.cos(u), np.cos(delta)
+    a = np.sin(u) - np.sin(delta)
+    b = cos_u - cos_delta - 1.0
+    t1 = np.arctan2(eta * a - xi * b, xi * a + eta * b)
+    t2 = 2.0 * (cos_delta - cos_u - cos_u) + 3.0
+    t, v = _tau_and_omega(t1, t2, u, v, phi)
     return ok & (t >= -_ZERO) & (v <= _ZERO), t, u, v
 
 
@@ -153,7 +158,13 @@ def _lp_rum_lum_rp(phi: FloatArray, xi: FloatArray, eta: FloatArray) -> Formula:
     rho = (20.0 - xi * xi - eta * eta) / 16.0
     u = -np.arccos(np.clip(rho, -1.0, 1.0))
     ok = (rho >= 0.0) & (rho <= 1.0) & (u >= -HALF_PI)
-    t, v = _tau_omega(u, u, xi, eta, phi)
+    # τ, ω with v = u: δ = mod2pi(u − u) = 0, so cos δ = 1 and sin δ = 0 (exactly)
+    cos_u = np.cos(u)
+    a = np.sin(u)
+    b = cos_u - 1.0 - 1.0
+    t1 = np.arctan2(eta * a - xi * b, xi * a + eta * b)
+    t2 = 2.0 * (1.0 - cos_u - cos_u) + 3.0
+    t, v = _tau_and_omega(t1, t2, u, u, phi)
     return ok & (t >= -_ZERO) & (v >= -_ZERO), t, u, v
 
 
@@ -250,6 +261,59 @@ class _Candidates:
                           dtype=np.float64)
 
 
+def _recipe_tables() -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
+    """Word types, piece sources and piece signs (C, 5) of the 44 candidates, in the order
+    :func:`_candidates` stacks them (four symmetry rows per group)."""
+    t_u_v: Recipe = ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_V, 1.0))
+    v_u_t: Recipe = ((_FROM_V, 1.0), (_FROM_U, 1.0), (_FROM_T, 1.0))
+    quarter_first: Recipe = ((_FROM_T, 1.0), (_QUARTER_TURN, -1.0), (_FROM_U, 1.0),
+                             (_FROM_V, 1.0))
+    quarter_last: Recipe = ((_FROM_V, 1.0), (_FROM_U, 1.0), (_QUARTER_TURN, -1.0),
+                            (_FROM_T, 1.0))
+    groups: tuple[tuple[int, Recipe], ...] = (
+        (14, t_u_v), (12, t_u_v),  # CSC (8.1, 8.2)
+        (0, t_u_v), (0, v_u_t),  # CCC (8.3, 8.4), forward then backward (reversed pieces)
+        (2, ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_U, -1.0), (_FROM_V, 1.0))),  # 8.7
+        (2, ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_U, 1.0), (_FROM_V, 1.0))),  # 8.8
+        (4, quarter_first), (8, quarter_first),  # CCSC (8.9, 8.10) forward
+        (6, quarter_last), (10, quarter_last),  # and backward
+        (16, ((_FROM_T, 1.0), (_QUARTER_TURN, -1.0), (_FROM_U, 1.0), (_QUARTER_TURN, -1.0),
+              (_FROM_V, 1.0))),  # CCSCC (8.11)
+    )
+    refl = np.array([0, 0, 1, 1], dtype=np.int64)
+    flip = np.array([1.0, -1.0, 1.0, -1.0])
+    words = np.concatenate([base + refl for base, _ in groups])
+    source = np.full((len(groups), 5), _UNUSED, dtype=np.int64)
+    relative_sign = np.ones((len(groups), 5))
+    for k, (_, recipe) in enumerate(groups):
+        for slot, (origin, s) in enumerate(recipe):
+            source[k, slot], relative_sign[k, slot] = origin, s
+    source = np.repeat(source, 4, axis=0)
+    # unused pieces are +0.0 (sign +1), the others flip with time
+    sign = np.where(source == _UNUSED, 1.0,
+                    np.repeat(relative_sign, 4, axis=0) * np.tile(flip, len(groups))[:, None])
+    return words, source, sign
+
+
+_WORDS, _SOURCES, _SIGNS = _recipe_tables()
+
+_SUBSET_MIN_SIZE = 1024
+"""Stacked inputs from which a formula is evaluated on the entries its domain may hold only
+(below, gathering them costs more than it saves)."""
+_SUBSET_MAX_SHARE = 0.6
+"""... when at most this share of the entries may hold."""
+
+
+def _entries(may_hold: BoolArray) -> NDArray[np.intp] | None:
+    """Flat indices where a formula's domain may hold, or None to evaluate it everywhere."""
+    if may_hold.size < _SUBSET_MIN_SIZE:
+        return None
+    count = int(np.count_nonzero(may_hold))
+    if count > _SUBSET_MAX_SHARE * may_hold.size:
+        return None
+    return np.flatnonzero(may_hold)
+
+
 def _candidates(
     x: FloatArray, y: FloatArray, phi: FloatArray, want_segments: bool = True
 ) -> _Candidates:
@@ -257,7 +321,11 @@ def _candidates(
 
     The time-flip, reflection and backward symmetries only change signs and swap coordinates,
     so every base formula is evaluated once on the stacked transformed inputs (4N or 8N
-    values) rather than once per symmetry. The pieces of a candidate are its formula's free
+    values) rather than once per symmetry. On large batches a formula runs only on the
+    entries where a necessary condition of its domain holds (a superset of its ``ok``,
+    checked first: ``u1 >= 4`` for 8.2, ``|..| <= 4`` for 8.3, ...); elsewhere its length is
+    inf as before and its pieces 0 (never chosen: candidate 0, the argmin of a row with no
+    valid word, is always evaluated). The pieces of a candidate are its formula's free
     lengths, signed and ordered by a recipe: they are assembled for the shortest candidate
     only. ``want_segments=False`` keeps no free lengths.
     """
@@ -272,83 +340,77 @@ def _candidates(
     x8 = np.concatenate([x4, xb, -xb, xb, -xb])
     y8 = np.concatenate([y4, yb, yb, -yb, -yb])
     p8 = np.concatenate([p4, phi, -phi, -phi, phi])
-    flip = np.array([1.0, -1.0, 1.0, -1.0])
-    refl = np.array([0, 0, 1, 1], dtype=np.int64)
+    # sin and cos of ±φ from those of φ (odd and even, bit for bit)
+    minus_sin = -sin_p
+    sin8 = np.concatenate([sin_p, minus_sin, minus_sin, sin_p, sin_p, minus_sin, minus_sin,
+                           sin_p])
+    cos8 = np.tile(cos_p, 8)
 
-    lengths: list[FloatArray] = []
-    words: list[NDArray[np.int64]] = []
-    free: list[list[FloatArray]] = [[], [], []]
-    recipes: list[Recipe] = []
-
-    def rows(result: Formula, count: int) -> Formula:
-        ok, t, u, v = result
-        return ok.reshape(count, n), t.reshape(count, n), u.reshape(count, n), v.reshape(count, n)
-
-    def add(ok: BoolArray, total: FloatArray, word: NDArray[np.int64],
-            tuv: tuple[FloatArray, FloatArray, FloatArray], recipe: Recipe) -> None:
-        lengths.append(np.where(ok, total, np.inf))
-        words.append(word)
-        recipes.append(recipe)
-        if want_segments:
-            for k in range(3):
-                free[k].append(tuv[k])
-
-    t_u_v: Recipe = ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_V, 1.0))
-    goal = _GoalFromCircles(x8, y8, p8, 4 * n)
+    lengths = np.empty((_CANDIDATE_COUNT, n))
+    free = np.empty((3, _CANDIDATE_COUNT, n)) if want_segments else None
+    goal = _GoalFromCircles(x8, y8, sin8, cos8, 4 * n)
     fwd = slice(0, 4 * n)  # the forward transforms: x4, y4, p4
-    minus4 = (p4, goal.norm_minus[fwd], goal.bearing_minus[fwd])
-    plus4 = (p4, goal.xi_plus[fwd], goal.eta_plus[fwd])
-    minus8 = (p8, goal.norm_minus, goal.bearing_minus)
-    plus8 = (p8, goal.xi_plus, goal.eta_plus)
+    quarter = 4 * n
+
+    def group(starts: tuple[int, ...], formula: Callable[..., Formula], extra: float,
+              doubled_u: bool, may_hold: BoolArray | None, *args: FloatArray) -> None:
+        """``formula`` on ``args`` (4N or 8N stacked) into the candidates ``starts[h]`` to
+        ``starts[h] + 3`` for the h-th 4N quarter, of length |t| + |u| (twice if
+        ``doubled_u``) + |v| + ``extra``."""
+        idx = None if may_hold is None else _entries(may_hold)
+        ok, t, u, v = formula(*args) if idx is None else formula(*(a[idx] for a in args))
+        total = np.abs(t) + 2.0 * np.abs(u) + np.abs(v) if doubled_u else \
+            np.abs(t) + np.abs(u) + np.abs(v)
+        if extra:
+            total = total + extra
+        values = (t, u, v)
+        if idx is None:
+            length = np.where(ok, total, np.inf)
+        else:
+            size = args[0].shape[0]
+            length = np.full(size, np.inf)
+            length[idx] = np.where(ok, total, np.inf)
+            if free is not None:
+                values = tuple(_scattered(value, idx, size) for value in values)
+        for h, first in enumerate(starts):
+            part = slice(h * quarter, (h + 1) * quarter)
+            lengths[first:first + 4] = length[part].reshape(4, n)
+            if free is not None:
+                for k in range(3):
+                    free[k, first:first + 4] = values[k][part].reshape(4, n)
+
     # CSC (8.1, 8.2)
-    for (ok, t, u, v), base in ((rows(_lp_sp_lp(*minus4), 4), 14),
-                                (rows(_lp_sp_rp(*plus4), 4), 12)):
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v), base + refl, (t, u, v), t_u_v)
-    # CCC (8.3, 8.4), forward then backward (pieces in reverse order)
-    ok, t, u, v = rows(_lp_rm_l(*minus8), 8)
-    total = np.abs(t) + np.abs(u) + np.abs(v)
-    add(ok[:4], total[:4], refl, (t[:4], u[:4], v[:4]), t_u_v)
-    add(ok[4:], total[4:], refl, (t[4:], u[4:], v[4:]),
-        ((_FROM_V, 1.0), (_FROM_U, 1.0), (_FROM_T, 1.0)))
-    # CCCC (8.7, 8.8): the middle arc twice, reversed or not
-    ok, t, u, v = rows(_lp_rup_lum_rm(*plus4, goal.norm_plus_forward), 4)
-    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl, (t, u, v),
-        ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_U, -1.0), (_FROM_V, 1.0)))
-    ok, t, u, v = rows(_lp_rum_lum_rp(*plus4), 4)
-    add(ok, np.abs(t) + 2.0 * np.abs(u) + np.abs(v), 2 + refl, (t, u, v),
-        ((_FROM_T, 1.0), (_FROM_U, 1.0), (_FROM_U, 1.0), (_FROM_V, 1.0)))
-    # CCSC (8.9, 8.10) with a fixed quarter turn, forward then backward
-    lsl = rows(_lp_rm_sm_lm(*minus8), 8)
-    lsr = rows(_lp_rm_sm_rm(*plus8), 8)
-    for result, base in ((lsl, 4), (lsr, 8)):
-        ok, t, u, v = result[0][:4], result[1][:4], result[2][:4], result[3][:4]
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl, (t, u, v),
-            ((_FROM_T, 1.0), (_QUARTER_TURN, -1.0), (_FROM_U, 1.0), (_FROM_V, 1.0)))
-    for result, base in ((lsl, 6), (lsr, 10)):
-        ok, t, u, v = result[0][4:], result[1][4:], result[2][4:], result[3][4:]
-        add(ok, np.abs(t) + np.abs(u) + np.abs(v) + HALF_PI, base + refl, (t, u, v),
-            ((_FROM_V, 1.0), (_FROM_U, 1.0), (_QUARTER_TURN, -1.0), (_FROM_T, 1.0)))
-    # CCSCC (8.11) with two fixed quarter turns
-    ok, t, u, v = rows(_lp_rm_s_lm_rp(*plus4, goal.norm_plus_forward), 4)
-    add(ok, np.abs(t) + np.abs(u) + np.abs(v) + PI, 16 + refl, (t, u, v),
-        ((_FROM_T, 1.0), (_QUARTER_TURN, -1.0), (_FROM_U, 1.0), (_QUARTER_TURN, -1.0),
-         (_FROM_V, 1.0)))
-    # recipes per symmetry row: unused pieces are +0.0 (sign +1), the others flip with time
-    source = np.full((len(recipes), 5), _UNUSED, dtype=np.int64)
-    relative_sign = np.ones((len(recipes), 5))
-    for k, recipe in enumerate(recipes):
-        for slot, (origin, s) in enumerate(recipe):
-            source[k, slot], relative_sign[k, slot] = origin, s
-    source = np.repeat(source, 4, axis=0)
-    sign = np.where(source == _UNUSED, 1.0,
-                    np.repeat(relative_sign, 4, axis=0) * np.tile(flip, len(recipes))[:, None])
-    return _Candidates(
-        length=np.concatenate(lengths, axis=0),
-        word=np.concatenate(words),
-        free=np.stack([np.concatenate(f, axis=0) for f in free]) if want_segments else None,
-        source=source,
-        sign=sign,
-    )
+    group((0,), _lp_sp_lp, 0.0, False, None, p4, goal.norm_minus[fwd], goal.bearing_minus[fwd])
+    square4 = goal.square_plus[fwd]
+    group((4,), _lp_sp_rp, 0.0, False, square4 >= 4.0, p4, goal.xi_plus[fwd],
+          goal.eta_plus[fwd], square4)
+    # CCC (8.3, 8.4), forward then backward
+    group((8, 12), _lp_rm_l, 0.0, False, goal.norm_minus <= 4.0, p8, goal.norm_minus,
+          goal.bearing_minus)
+    # CCCC (8.7, 8.8): the middle arc twice; ρ <= 1 needs |..| <= 2 and 0 <= ρ <= 1 needs
+    # 4 <= |..|² <= 20 (with a margin for the rounding of the other forms)
+    norm4 = goal.norm_plus_forward
+    group((16,), _lp_rup_lum_rm, 0.0, True, norm4 <= 2.0 + 1e-9, p4, goal.xi_plus[fwd],
+          goal.eta_plus[fwd], norm4)
+    group((20,), _lp_rum_lum_rp, 0.0, True,
+          (square4 >= 4.0 - 1e-9) & (square4 <= 20.0 + 1e-9), p4, goal.xi_plus[fwd],
+          goal.eta_plus[fwd])
+    # CCSC (8.9, 8.10) with a fixed quarter turn, forward then backward; ρ >= 2
+    group((24, 32), _lp_rm_sm_lm, HALF_PI, False, goal.norm_minus >= 2.0, p8, goal.norm_minus,
+          goal.bearing_minus)
+    group((28, 36), _lp_rm_sm_rm, HALF_PI, False, goal.square_plus >= 4.0 - 1e-9, p8,
+          goal.xi_plus, goal.eta_plus)
+    # CCSCC (8.11) with two fixed quarter turns: u = 4 − √(ρ² − 4) <= 0 needs ρ >= √20
+    group((40,), _lp_rm_s_lm_rp, PI, False, norm4 >= 4.47, p4, goal.xi_plus[fwd],
+          goal.eta_plus[fwd], norm4)
+    return _Candidates(length=lengths, word=_WORDS, free=free, source=_SOURCES, sign=_SIGNS)
+
+
+def _scattered(values: FloatArray, idx: NDArray[np.intp], size: int) -> FloatArray:
+    """``values`` at ``idx`` of a (size,) array of zeros."""
+    out = np.zeros(size)
+    out[idx] = values
+    return out
 
 
 def _relative(p: FloatArray, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -442,6 +442,43 @@ def test_shared_formula_values_give_the_same_paths(radius: float) -> None:
 
 
 @pytest.mark.parametrize("radius", RADII)
+@pytest.mark.parametrize(("min_size", "max_share"), [(0, 1.0), (0, 0.0), (10**9, 1.0)],
+                         ids=["always-on-the-domain", "share-0", "never"])
+def test_formulas_on_their_domains_give_the_same_paths(
+    monkeypatch: pytest.MonkeyPatch, radius: float, min_size: int, max_share: float
+) -> None:
+    """Each formula evaluated only where a necessary condition of its domain holds (forced on
+    every batch, on none, or only where nothing may hold) gives the lengths, words and
+    pieces of every formula evaluated everywhere, on random pairs, the special cases, and
+    the band's kind of inputs (neighbours 0.3-2.5 m apart, nearly aligned, and their
+    finite-difference copies) and far pairs."""
+    monkeypatch.setattr(rs, "_SUBSET_MIN_SIZE", min_size)
+    monkeypatch.setattr(rs, "_SUBSET_MAX_SHARE", max_share)
+    rng = np.random.default_rng(28)
+    p, q = _pairs_with_special_cases(rng, 600)
+    band_p = _configs(rng, 300, span=10.0)
+    band_p[:, 2] = rng.normal(0.0, 0.3, 300)
+    step = rng.uniform(0.3, 2.5, 300)
+    band_q = band_p + np.column_stack([step * np.cos(band_p[:, 2]), step * np.sin(band_p[:, 2]),
+                                       rng.normal(0.0, 0.3, 300)])
+    shifted = band_p.copy()
+    shifted[np.arange(300), rng.integers(0, 3, 300)] += 1e-7 * radius
+    far_p, far_q = _configs(rng, 300, span=15.0), _configs(rng, 300, span=15.0)
+    p = np.concatenate([p, band_p, shifted, far_p])
+    q = np.concatenate([q, band_q, band_q, far_q])
+    assert np.array_equal(rs.distance(p, q, radius), _ref_distance(p, q, radius))
+    fast, ref = rs.shortest_paths(p, q, radius), _ref_shortest_paths(p, q, radius)
+    assert np.array_equal(fast.length, ref.length)
+    assert np.array_equal(fast.word, ref.word)
+    assert np.array_equal(fast.segments, ref.segments)
+    # every candidate applies somewhere, none everywhere (each formula is cut to a part)
+    x, y, phi = rs._relative(p, q)
+    valid = np.isfinite(rs._candidates(x / radius, y / radius, phi).length)
+    assert np.all(valid.any(axis=1))
+    assert not np.any(valid.all(axis=1))
+
+
+@pytest.mark.parametrize("radius", RADII)
 def test_interpolation_shares_the_heading_trigonometry(radius: float) -> None:
     """p_[p,q](s) with sin/cos of the heading computed once per piece equals the per-branch
     form, at the ends, at cusps' fractions and in between."""
