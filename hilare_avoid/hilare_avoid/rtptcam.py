@@ -203,15 +203,17 @@ class TrajectoryBuffer:
             if self.last_received:
                 return SetPoint(end.t, end.x, end.y, end.theta, 0.0, 0.0, True), self.size - 1
             return end, self.size - 1
-        a, b = self._data[j], self._data[j + 1]
+        # rows as floats: numpy scalar arithmetic costs several times more, with the same result
+        a = self._data[j].tolist()
+        b = self._data[j + 1].tolist()
         u = (t - a[0]) / (b[0] - a[0])
         sp = SetPoint(
             float(t),
-            float(a[1] + u * (b[1] - a[1])),
-            float(a[2] + u * (b[2] - a[2])),
-            float(a[3] + u * wrap_angle(float(b[3] - a[3]))),
-            float(a[4] + u * (b[4] - a[4])),
-            float(a[5] + u * (b[5] - a[5])),
+            a[1] + u * (b[1] - a[1]),
+            a[2] + u * (b[2] - a[2]),
+            a[3] + u * wrap_angle(b[3] - a[3]),
+            a[4] + u * (b[4] - a[4]),
+            a[5] + u * (b[5] - a[5]),
             False,
         )
         return sp, j
@@ -227,14 +229,15 @@ class TrajectoryBuffer:
             r = win[-1]
             return float(r[1]), float(r[2]), float(r[3]), float(r[0])
         j = int(np.searchsorted(cum, s, side="right")) - 1
-        a, b = win[j], win[j + 1]
+        a = win[j].tolist()
+        b = win[j + 1].tolist()
         span = b[6] - a[6]
         u = 0.0 if span <= 0.0 else (s - a[6]) / span
         return (
-            float(a[1] + u * (b[1] - a[1])),
-            float(a[2] + u * (b[2] - a[2])),
-            float(a[3] + u * wrap_angle(float(b[3] - a[3]))),
-            float(a[0] + u * (b[0] - a[0])),
+            a[1] + u * (b[1] - a[1]),
+            a[2] + u * (b[2] - a[2]),
+            a[3] + u * wrap_angle(b[3] - a[3]),
+            a[0] + u * (b[0] - a[0]),
         )
 
 
@@ -422,11 +425,11 @@ class RtPtCam:
 
         rep = self.field.repulsion(obstacles, self._s_proj)
         d0_known, d0_unknown = self.field.clearances(self._s_proj)
-        repulsion_norm = float(np.hypot(*rep.force))
+        repulsion_norm = math.hypot(*rep.force.tolist())
         repulsion = self.field.to_world(pose, rep.force)
         drift, track = self._track_distances(pose)
-        end_row = buf.row(buf.size - 1)
-        to_end = math.hypot(pose.x - end_row[1], pose.y - end_row[2])
+        _, end_x, end_y = buf.row(buf.size - 1)[:3].tolist()
+        to_end = math.hypot(pose.x - end_x, pose.y - end_y)
 
         if self._status != RUNNING:
             return self._ended(pose, v, w, obstacles, dt, rep, repulsion, repulsion_norm)
