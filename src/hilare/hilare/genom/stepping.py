@@ -13,24 +13,31 @@ same on a quiet or a loaded machine and the same script gives the same run.
 
 from __future__ import annotations
 
+import inspect
 import time
 import weakref
 from collections.abc import Callable
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Optional
 
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.duration import Duration
 from rclpy.event_handler import EventHandler
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import (
     Executor,
+    ExternalShutdownException,
+    ShutdownException,
     SingleThreadedExecutor,
     TimeoutException,
     await_or_execute,
 )
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.subscription import Subscription
 from rclpy.task import Task
+from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 MAX_TAKEN_PER_CALLBACK = 64
@@ -44,7 +51,7 @@ MATCH_TIMEOUT = 2.0
 
 
 class SteppingExecutor(SingleThreadedExecutor):
-    """rclpy's single-threaded executor, with three changes for stepped runs.
+    """rclpy's single-threaded executor, with four changes for stepped runs.
 
     - A ready subscription's handler takes every message queued for it, not one. rclpy
       builds a whole wait set (every subscription, timer, service and action of every node)
@@ -56,6 +63,9 @@ class SteppingExecutor(SingleThreadedExecutor):
     - Nodes are visited in the order they were added. rclpy keeps them in a set, whose order
       follows the nodes' addresses: which of two nodes' callbacks ready in the same pass ran
       first, and so what a timer saw, changed from one run to the next.
+    - :meth:`run_pass` makes rclpy's pass (what ``wait_for_ready_callbacks`` yields between
+      two ``TimeoutException``) in one call, for :class:`QuiescentSpinner`: same entities,
+      same order, at a fraction of the cost (see its docstring).
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -63,18 +73,33 @@ class SteppingExecutor(SingleThreadedExecutor):
         self._node_order: list[Node] = []
         self.matching = LocalMatching(self.get_nodes)
         """Keeps the graph of this executor's nodes matched (see :class:`LocalMatching`)."""
+        self._plan: Optional[_PassPlan] = None  # None: an entity came or went since
+        self._wait_set: Any = None
+        self._wait_set_size: tuple[int, ...] = ()
 
     def add_node(self, node: Node) -> bool:
         added = super().add_node(node)
         if added:
             self._node_order.append(node)
+            self._plan = None
             self.matching.watch(node)
         return added
 
     def remove_node(self, node: Node) -> None:
         super().remove_node(node)
+        self._plan = None
         if node in self._node_order:
             self._node_order.remove(node)
+
+    def wake(self) -> None:
+        # rclpy's nodes call this whenever they create or destroy an entity
+        self._plan = None
+        super().wake()
+
+    def shutdown(self, timeout_sec: Optional[float] = None) -> bool:
+        self._plan = None
+        self._wait_set = None
+        return super().shutdown(timeout_sec)
 
     def get_nodes(self) -> list[Node]:
         with self._nodes_lock:
@@ -85,18 +110,24 @@ class SteppingExecutor(SingleThreadedExecutor):
         return (entity.__class__ is not EventHandler and not entity._executor_event
                 and entity.callback_group.can_execute(entity))
 
-    def _take_subscription(self, sub: Subscription) -> Any:
+    def _take_messages(self, sub: Subscription) -> Optional[list[tuple[Any, ...]]]:
+        """The callback arguments of up to :data:`MAX_TAKEN_PER_CALLBACK` queued messages."""
         taken: list[tuple[Any, ...]] = []
+        message_only = sub._callback_type is Subscription.CallbackType.MessageOnly
         try:
             with sub.handle:
+                take, msg_type, raw = sub.handle.take_message, sub.msg_type, sub.raw
                 while len(taken) < MAX_TAKEN_PER_CALLBACK:
-                    info = sub.handle.take_message(sub.msg_type, sub.raw)
+                    info = take(msg_type, raw)
                     if info is None:
                         break
-                    taken.append(info[:1] if sub._callback_type is
-                                 Subscription.CallbackType.MessageOnly else info)
+                    taken.append(info[:1] if message_only else info)
         except InvalidHandle:  # destroyed meanwhile, as rclpy's own take tolerates
             return None
+        return taken
+
+    def _take_subscription(self, sub: Subscription) -> Any:
+        taken = self._take_messages(sub)
         if not taken:
             return None
 
@@ -104,6 +135,277 @@ class SteppingExecutor(SingleThreadedExecutor):
             for args in taken:
                 await await_or_execute(sub.callback, *args)
         return _execute
+
+    # ----------------------------------------------------------------- one pass
+    def run_pass(self, budget: int, tasks_run: weakref.WeakSet[Task]) -> tuple[int, bool]:
+        """One pass of rclpy's ``wait_for_ready_callbacks`` with a zero timeout, run.
+
+        Returns how many handlers ran (at most ``budget``) and whether one of them was new
+        or a resumed coroutine that finished (``tasks_run`` holds the tasks run before).
+        The order is rclpy's: pending tasks newest first; then, over one wait set, the ready
+        waitables (actions) of every node; then node by node its ready timers,
+        subscriptions, guard conditions, clients and services. What differs is the cost:
+        the entity lists are gathered again only when a node made or destroyed one
+        (:meth:`wake`), one wait set is cleared and refilled instead of being allocated,
+        and a timer or a subscription with a plain callback runs at once instead of through
+        a ``Task`` and a coroutine. An entity destroyed by an earlier handler of the pass is
+        skipped, as rclpy skips it.
+        """
+        if self._is_shutdown:
+            raise ShutdownException()
+        ran = 0
+        fresh = False
+
+        def run(task: Task) -> None:
+            nonlocal ran, fresh
+            resumed = task in tasks_run
+            if not resumed:
+                tasks_run.add(task)
+            task()
+            ran += 1
+            # a resumed coroutine that still waits has had nothing new to act on
+            fresh = fresh or not resumed or task.done()
+            exception = task.exception()
+            if exception is not None:
+                raise exception
+
+        plan = self._plan or self._make_plan()
+        with self._tasks_lock:
+            tasks = list(self._tasks)
+        if tasks:
+            for task, _entity, node in reversed(tasks):
+                if (not task.executing() and not task.done()
+                        and (node is None or node in plan.nodes)):
+                    if ran >= budget:
+                        return ran, fresh
+                    run(task)
+            with self._tasks_lock:
+                self._tasks = [t for t in self._tasks
+                               if not t[0].done() and not t[0].cancelled()]
+            plan = self._plan or self._make_plan()  # a task may have made an entity
+
+        busy = plan.busy_entities()
+        wait_set = self._fill_wait_set(plan, busy)
+        wait_set.wait(0)
+        if self._is_shutdown:
+            raise ShutdownException()
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        get_ready = wait_set.get_ready_entities
+        timers_ready = set(get_ready("timer"))
+        subs_ready = set(get_ready("subscription"))
+        clients_ready = set(get_ready("client"))
+        services_ready = set(get_ready("service"))
+        if plan.guards:
+            guards_ready = set(get_ready("guard_condition"))
+            for gc in plan.guards:
+                if gc not in busy and gc.handle.pointer in guards_ready:
+                    gc._executor_triggered = True
+
+        waited = self._plan  # still current: no handler has run since the wait
+        for node_plan in plan.per_node:
+            for wt in node_plan.waitables:
+                if wt in busy or (self._plan is not waited and not _still_in(wt, node_plan)):
+                    continue
+                if wt.is_ready(wait_set) and wt.callback_group.can_execute(wt):
+                    if ran >= budget:
+                        return ran, fresh
+                    run(self._make_handler(wt, node_plan.node, self._take_waitable))
+
+        for node_plan in plan.per_node:
+            node = node_plan.node
+            if timers_ready:
+                for tmr, pointer in node_plan.timers:
+                    if pointer not in timers_ready or tmr in busy or (
+                            self._plan is not waited and not _still_in(tmr, node_plan)):
+                        continue
+                    if tmr.handle.is_timer_ready() and tmr.callback_group.can_execute(tmr):
+                        if ran >= budget:
+                            return ran, fresh
+                        if inspect.iscoroutinefunction(tmr.callback):
+                            run(self._make_handler(tmr, node, self._take_timer))
+                        else:
+                            self._run_timer(tmr)
+                            ran += 1
+                            fresh = True
+            if subs_ready:
+                for sub, pointer in node_plan.subscriptions:
+                    if pointer not in subs_ready or sub in busy or (
+                            self._plan is not waited and not _still_in(sub, node_plan)):
+                        continue
+                    if sub.callback_group.can_execute(sub):
+                        if ran >= budget:
+                            return ran, fresh
+                        if inspect.iscoroutinefunction(sub.callback):
+                            run(self._make_handler(sub, node, self._take_subscription))
+                        else:
+                            self._run_subscription(sub)
+                            ran += 1
+                            fresh = True
+            for gc in node_plan.guards:
+                if (gc._executor_triggered and gc.callback_group.can_execute(gc)
+                        and (self._plan is waited or _still_in(gc, node_plan))):
+                    if ran >= budget:
+                        return ran, fresh
+                    run(self._make_handler(gc, node, self._take_guard_condition))
+            for kind, ready, take in ((node_plan.clients, clients_ready, self._take_client),
+                                      (node_plan.services, services_ready,
+                                       self._take_service)):
+                if not ready:
+                    continue
+                for entity, pointer in kind:
+                    if pointer not in ready or entity in busy or (
+                            self._plan is not waited and not _still_in(entity, node_plan)):
+                        continue
+                    if entity.callback_group.can_execute(entity):
+                        if ran >= budget:
+                            return ran, fresh
+                        run(self._make_handler(entity, node, take))
+        return ran, fresh
+
+    def _run_timer(self, tmr: Timer) -> None:
+        """What rclpy's timer handler does, without its Task: the callback is not a
+        coroutine, so it ends before this returns."""
+        group = tmr.callback_group
+        if not group.beginning_execution(tmr):
+            return
+        with self._work_tracker:
+            try:
+                try:
+                    with tmr.handle:
+                        tmr.handle.call_timer()
+                except InvalidHandle:  # destroyed meanwhile, as rclpy's own take tolerates
+                    return
+                tmr.callback()
+            finally:
+                group.ending_execution(tmr)
+
+    def _run_subscription(self, sub: Subscription) -> None:
+        """What the subscription handler does (every queued message, in order), without its
+        Task: the callback is not a coroutine."""
+        group = sub.callback_group
+        if not group.beginning_execution(sub):
+            return
+        with self._work_tracker:
+            try:
+                for args in self._take_messages(sub) or ():
+                    sub.callback(*args)
+            finally:
+                group.ending_execution(sub)
+
+    def _make_plan(self) -> _PassPlan:
+        plan = _PassPlan(nodes=self.get_nodes())
+        for node in plan.nodes:
+            node_plan = _NodePlan(
+                node=node,
+                timers=[(t, t.handle.pointer) for t in node.timers],
+                subscriptions=[(s, s.handle.pointer) for s in node.subscriptions],
+                guards=list(node.guards),
+                clients=[(c, c.handle.pointer) for c in node.clients],
+                services=[(s, s.handle.pointer) for s in node.services],
+                waitables=[w for w in node.waitables if w.__class__ is not EventHandler])
+            plan.per_node.append(node_plan)
+            plan.timers.extend(t for t, _ in node_plan.timers)
+            plan.subscriptions.extend(s for s, _ in node_plan.subscriptions)
+            plan.guards.extend(node_plan.guards)
+            plan.clients.extend(c for c, _ in node_plan.clients)
+            plan.services.extend(s for s, _ in node_plan.services)
+            plan.waitables.extend((w, w.get_num_entities()) for w in node_plan.waitables)
+        plan.entities = [*plan.timers, *plan.subscriptions, *plan.guards, *plan.clients,
+                         *plan.services, *(w for w, _ in plan.waitables)]
+        plan.groups = list({id(e.callback_group): e.callback_group
+                            for e in plan.entities}.values())
+        self._plan = plan
+        return plan
+
+    def _fill_wait_set(self, plan: _PassPlan, busy: frozenset[Any]) -> Any:
+        """The executor's wait set, cleared and filled with the entities of ``plan`` that
+        are not ``busy`` (made anew only when their numbers change)."""
+        def free(entities: list[Any]) -> list[Any]:
+            return [e for e in entities if e not in busy] if busy else entities
+        subs, guards, timers = free(plan.subscriptions), free(plan.guards), free(plan.timers)
+        clients, services = free(plan.clients), free(plan.services)
+        waitables = [(w, n) for w, n in plan.waitables if w not in busy] if busy \
+            else plan.waitables
+        size = [len(subs), len(guards), len(timers), len(clients), len(services), 0]
+        for _, count in waitables:
+            size[0] += count.num_subscriptions
+            size[1] += count.num_guard_conditions
+            size[2] += count.num_timers
+            size[3] += count.num_clients
+            size[4] += count.num_services
+            size[5] += count.num_events
+        if self._wait_set is None or self._wait_set_size != tuple(size):
+            self._wait_set = _rclpy.WaitSet(*size, self._context.handle)
+            self._wait_set_size = tuple(size)
+        wait_set = self._wait_set
+        wait_set.clear_entities()
+        for sub in subs:
+            wait_set.add_subscription(sub.handle)
+        for client in clients:
+            wait_set.add_client(client.handle)
+        for service in services:
+            wait_set.add_service(service.handle)
+        for tmr in timers:
+            wait_set.add_timer(tmr.handle)
+        for gc in guards:
+            if gc._executor_triggered:  # retrigger one triggered but not handled, as rclpy
+                gc.trigger()
+            wait_set.add_guard_condition(gc.handle)
+        for waitable, _ in waitables:
+            waitable.add_to_wait_set(wait_set)
+        return wait_set
+
+
+@dataclass
+class _NodePlan:
+    """One node's entities as a pass visits them (timers, subscriptions, clients and services
+    with the pointer the wait set reports them by)."""
+
+    node: Node
+    timers: list[tuple[Any, int]]
+    subscriptions: list[tuple[Any, int]]
+    guards: list[Any]
+    clients: list[tuple[Any, int]]
+    services: list[tuple[Any, int]]
+    waitables: list[Any]
+
+
+@dataclass
+class _PassPlan:
+    """Every entity a pass waits on, gathered once per change of the graph."""
+
+    nodes: list[Node]
+    per_node: list[_NodePlan] = field(default_factory=list)
+    timers: list[Any] = field(default_factory=list)
+    subscriptions: list[Any] = field(default_factory=list)
+    guards: list[Any] = field(default_factory=list)
+    clients: list[Any] = field(default_factory=list)
+    services: list[Any] = field(default_factory=list)
+    waitables: list[tuple[Any, Any]] = field(default_factory=list)
+    """With the number of entities of each kind each puts in a wait set."""
+    entities: list[Any] = field(default_factory=list)
+    groups: list[Any] = field(default_factory=list)
+
+    def busy_entities(self) -> frozenset[Any]:
+        """Entities rclpy's ``can_execute`` would leave out of the wait set now: a handler
+        made but not run, or a mutually exclusive group already executing (a coroutine that
+        awaits). Usually none, checked group by group."""
+        idle = all(
+            (g.__class__ is MutuallyExclusiveCallbackGroup and g._active_entity is None)
+            or g.__class__ is ReentrantCallbackGroup for g in self.groups)
+        if idle and not any(e._executor_event for e in self.entities):
+            return frozenset()
+        return frozenset(e for e in self.entities
+                         if e._executor_event or not e.callback_group.can_execute(e))
+
+
+def _still_in(entity: Any, node_plan: _NodePlan) -> bool:
+    """Whether ``entity`` is still one of its node's (a handler of the pass may have destroyed
+    it; rclpy iterates the node's live lists)."""
+    node = node_plan.node
+    return any(entity is e for e in (*node.timers, *node.subscriptions, *node.guards,
+                                     *node.clients, *node.services, *node.waitables))
 
 
 class QuiescentSpinner:
@@ -130,6 +432,12 @@ class QuiescentSpinner:
 
     def spin(self) -> int:
         """Run to quiescence; returns how many handlers ran."""
+        if isinstance(self.executor, SteppingExecutor):
+            return self.spin_by_passes(self.executor)
+        return self.spin_by_handlers()
+
+    def spin_by_handlers(self) -> int:
+        """:meth:`spin` on any executor: one ``wait_for_ready_callbacks`` per handler."""
         ran = 0
         fresh = False
         while ran < MAX_HANDLERS_PER_SPIN:
@@ -151,6 +459,21 @@ class QuiescentSpinner:
             exception = handler.exception()
             if exception is not None:
                 raise exception
+        self.unsettled += 1
+        return ran
+
+    def spin_by_passes(self, executor: SteppingExecutor) -> int:
+        """:meth:`spin` by whole passes (:meth:`SteppingExecutor.run_pass`): the handlers
+        :meth:`spin_by_handlers` runs, in its order, for less."""
+        ran = 0
+        while ran < MAX_HANDLERS_PER_SPIN:
+            count, fresh = executor.run_pass(MAX_HANDLERS_PER_SPIN - ran, self._tasks_run)
+            ran += count
+            if ran >= MAX_HANDLERS_PER_SPIN:
+                break
+            self.between_passes()
+            if not fresh:
+                return ran
         self.unsettled += 1
         return ran
 
