@@ -448,9 +448,10 @@ def _scalar_segment_geometry(
 ) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
     # The float twin of _SegmentCandidates (distances, then candidates of the rows within
     # ``horizon``): each expression is the numpy one, in the same order, so results agree.
-    corners = ((front, half_width), (-back, half_width), (-back, -half_width),
-               (front, -half_width))
-    lo_x, lo_y = -back, -half_width
+    # Unrolled over the four corners (front-left, back-left, back-right, front-right): this
+    # loop is most of an Avoid cycle's geometry.
+    lo_x, lo_y, hw = -back, -half_width, half_width
+    corner_points = (front, hw, lo_x, hw, lo_x, lo_y, front, lo_y)
     dists: list[float] = []
     normals: list[float] = []
     gaps: list[float] = []
@@ -463,39 +464,44 @@ def _scalar_segment_geometry(
         cx = ax if ax > lo_x else lo_x
         cy = ay if ay > lo_y else lo_y
         v0x = (cx if cx < front else front) - ax
-        v0y = (cy if cy < half_width else half_width) - ay
+        v0y = (cy if cy < hw else hw) - ay
         cx = bx if bx > lo_x else lo_x
         cy = by if by > lo_y else lo_y
         v1x = (cx if cx < front else front) - bx
-        v1y = (cy if cy < half_width else half_width) - by
-        vx = [v0x, v1x]
-        vy = [v0y, v1y]
-        dist2 = [v0x * v0x + v0y * v0y, v1x * v1x + v1y * v1y]
+        v1y = (cy if cy < hw else hw) - by
+        # the four corners against the segment: corner − its projection a + t e
         length2 = ex * ex + ey * ey
-        cross_lo, cross_hi = math.inf, -math.inf
-        # the four corners against the segment: corner − its projection
-        for qx, qy in corners:
-            rx, ry = qx - ax, qy - ay
-            t = (rx * ex + ry * ey) / length2
-            t = t if t > 0.0 else 0.0
-            t = t if t < 1.0 else 1.0
-            wx, wy = rx - t * ex, ry - t * ey
-            vx.append(wx)
-            vy.append(wy)
-            dist2.append(wx * wx + wy * wy)
-            cross = ex * ry - ey * rx
-            cross_lo = cross if cross < cross_lo else cross_lo
-            cross_hi = cross if cross > cross_hi else cross_hi
-        best = dist2.index(min(dist2))
-        # separating axis test: x extent, y extent, corners on both sides of the segment's line
+        r_front, r_back = front - ax, lo_x - ax
+        r_left, r_right = hw - ay, lo_y - ay
+        dot_front, dot_back = r_front * ex, r_back * ex
+        dot_left, dot_right = r_left * ey, r_right * ey
+        t = (dot_front + dot_left) / length2
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        w2x, w2y = r_front - t * ex, r_left - t * ey
+        t = (dot_back + dot_left) / length2
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        w3x, w3y = r_back - t * ex, r_left - t * ey
+        t = (dot_back + dot_right) / length2
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        w4x, w4y = r_back - t * ex, r_right - t * ey
+        t = (dot_front + dot_right) / length2
+        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+        w5x, w5y = r_front - t * ex, r_right - t * ey
+        vx = (v0x, v1x, w2x, w3x, w4x, w5x)
+        vy = (v0y, v1y, w2y, w3y, w4y, w5y)
+        dist2 = (v0x * v0x + v0y * v0y, v1x * v1x + v1y * v1y, w2x * w2x + w2y * w2y,
+                 w3x * w3x + w3y * w3y, w4x * w4x + w4y * w4y, w5x * w5x + w5y * w5y)
+        # separating axis test: x extent, y extent, then corners on both sides of the line
         touching = (
             (ax if ax < bx else bx) <= front
             and (ax if ax > bx else bx) >= lo_x
-            and (ay if ay < by else by) <= half_width
+            and (ay if ay < by else by) <= hw
             and (ay if ay > by else by) >= lo_y
-            and cross_lo <= 0.0
-            and cross_hi >= 0.0
         )
+        if touching:
+            crosses = (ex * r_left - ey * r_front, ex * r_left - ey * r_back,
+                       ex * r_right - ey * r_back, ex * r_right - ey * r_front)
+            touching = min(crosses) <= 0.0 and max(crosses) >= 0.0
         if touching:
             d = 0.0
             # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
@@ -504,6 +510,7 @@ def _scalar_segment_geometry(
             side = 1.0 if -(ax * sx + ay * sy) >= 0.0 else -1.0
             normals += (side * sx, side * sy)
         else:
+            best = dist2.index(min(dist2))
             d = sqrt(dist2[best])
             safe = d if d > 0.0 else 1.0
             normals += (vx[best] / safe, vy[best] / safe)
@@ -517,8 +524,7 @@ def _scalar_segment_geometry(
                 else:
                     unit += (0.0, 0.0)
             body += (ax + v0x, ay + v0y, bx + v1x, by + v1y)
-            for qx, qy in corners:
-                body += (qx, qy)
+            body += corner_points
     return (
         np.array(dists),
         np.array(normals).reshape(-1, 2),
