@@ -12,7 +12,9 @@ Measured with ``time.perf_counter`` around each call, the cases interleaved call
 a warm-up: ``classify`` (real vs virtual matching), ``RtCam.step`` (goal 5 m ahead),
 ``RtPtCam.step`` (a 100 m stream, obstacles already classified) and the full track cycle
 ``classify + RtPtCam.step``. Prints JSON: p50/p99/mean/min/max in ms, obstacle counts, the
-RtPtCam state mix, machine info. Target: p99 ≤ 0.5 ms per step.
+RtPtCam state mix, the garbage collections that ran during the measured steps (count per
+generation and their pauses: a collection inside a timed call shows in its max), machine info.
+Target: p99 ≤ 0.5 ms per step.
 
     scripts/run.sh python scripts/bench_avoid.py [--steps 3000] [--warmup 300]
 """
@@ -20,6 +22,7 @@ RtPtCam state mix, machine info. Target: p99 ≤ 0.5 ms per step.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import time
@@ -77,6 +80,29 @@ def inputs(world: World, rng: np.random.Generator) -> list[tuple[Pose2D, Obstacl
     return out
 
 
+class GcPauses:
+    """Collections of the cyclic garbage collector while :attr:`armed`, and their pauses [s]."""
+
+    def __init__(self) -> None:
+        self.armed = False
+        self.pauses: dict[int, list[float]] = {0: [], 1: [], 2: []}
+        self._start = 0.0
+
+    def __call__(self, phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            self._start = time.perf_counter()
+        elif self.armed:
+            self.pauses[info["generation"]].append(time.perf_counter() - self._start)
+
+    def report(self) -> dict[str, object]:
+        every = [p for pauses in self.pauses.values() for p in pauses]
+        return {
+            "collections": {str(g): len(p) for g, p in self.pauses.items()},
+            "max_pause_ms": 1e3 * max(every) if every else 0.0,
+            "total_pause_ms": 1e3 * sum(every),
+        }
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000)
@@ -102,7 +128,10 @@ def main() -> int:
     states: dict[str, int] = {}
     now = 0.0
     clock = time.perf_counter
+    collections = GcPauses()
+    gc.callbacks.append(collections)
     for k in range(args.warmup + args.steps):
+        collections.armed = k >= args.warmup
         pose, real, virtual = data[k % len(data)]
         obstacles = classified[k % len(data)]
         now += 0.05
@@ -135,6 +164,8 @@ def main() -> int:
             timings["rtptcam_step"].append(t3 - t2)
             timings["classify_plus_rtptcam_step"].append(t4 - t3)
             states[out.state] = states.get(out.state, 0) + 1
+    collections.armed = False
+    gc.callbacks.remove(collections)
     seg_counts = [d[1].segments.shape[0] for d in data]
     pt_counts = [d[1].points.shape[0] for d in data]
     report = {
@@ -151,6 +182,7 @@ def main() -> int:
         },
         "rtptcam_states": states,
         "timings": {name: summarize(samples) for name, samples in timings.items()},
+        "gc": collections.report(),
         "target_p99_ms": 0.5,
         "machine": machine_info(),
     }
