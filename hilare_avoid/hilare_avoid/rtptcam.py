@@ -79,6 +79,7 @@ TRANSITIONS = frozenset(
 """The allowed (from, to) pairs of §2.2.3 (Fig. 2.4): no NOMINAL → SMOOTHING, etc."""
 
 _TRIM = 4096   # release this many set-points at once, to keep the buffer bounded
+_COLUMNS = 10  # TrajectoryBuffer row: 7 set-point columns and the chord to the next row
 
 
 @dataclass(frozen=True)
@@ -122,11 +123,16 @@ def next_state(state: str, repulsed: bool, on_track: bool) -> str:
 
 
 class TrajectoryBuffer:
-    """The memorised set-points, as growing numpy columns with their arc length (eq. 2.1)."""
+    """The memorised set-points, as growing numpy columns with their arc length (eq. 2.1).
+
+    Columns: t, x, y, θ, v, w, cumulative length, then the chord to the next row (ex, ey,
+    max(ex² + ey², 1e-300)), filled when that row arrives: the projections of every cycle
+    reuse them instead of recomputing them over the window.
+    """
 
     def __init__(self) -> None:
         self._cap = 256
-        self._data = np.empty((self._cap, 7))   # t, x, y, theta, v, w, cumulative length
+        self._data = np.empty((self._cap, _COLUMNS))
         self.size = 0
         self.first = 0              # index of T1 (set-points before it are released)
         self.last_received = False
@@ -149,14 +155,16 @@ class TrajectoryBuffer:
             return False
         if self.size == self._cap:
             self._cap *= 2
-            grown = np.empty((self._cap, 7))
+            grown = np.empty((self._cap, _COLUMNS))
             grown[: self.size] = self._data[: self.size]
             self._data = grown
         cum = 0.0
         if self.size:
             prev = self._data[self.size - 1]
             cum = prev[6] + math.hypot(sp.x - prev[1], sp.y - prev[2])
-        self._data[self.size] = (sp.t, sp.x, sp.y, sp.theta, sp.v, sp.w, cum)
+            ex, ey = sp.x - float(prev[1]), sp.y - float(prev[2])
+            prev[7:] = (ex, ey, max(ex * ex + ey * ey, 1e-300))
+        self._data[self.size] = (sp.t, sp.x, sp.y, sp.theta, sp.v, sp.w, cum, 0.0, 0.0, 1e-300)
         self.size += 1
         self.last_received = sp.last
         return True
@@ -183,12 +191,12 @@ class TrajectoryBuffer:
         return float(self._data[self.size - 1, 6] - self._data[self.first, 6])
 
     def row(self, index: int) -> FloatArray:
-        """One row ``[t, x, y, θ, v, w, s]``."""
+        """One row ``[t, x, y, θ, v, w, s, chord ex, ey, length²]``."""
         return self._data[index]
 
     def setpoint(self, index: int) -> SetPoint:
         """Row ``index`` as a :class:`SetPoint`."""
-        t, x, y, th, v, w, _ = self._data[index]
+        t, x, y, th, v, w = self._data[index, :6].tolist()
         return SetPoint(float(t), float(x), float(y), float(th), float(v), float(w),
                         self.last_received and index == self.size - 1)
 
@@ -332,18 +340,17 @@ class RtPtCam:
         horizon = self._s_proj + p.l_m + p.l_i + p.delta_m
         stop = int(np.searchsorted(win[:, 6], horizon, side="right")) + 1
         win = win[:stop]
-        xy = win[:, 1:3]
         if len(win) == 1:
-            d = math.hypot(xy[0, 0] - pose.x, xy[0, 1] - pose.y)
+            d = math.hypot(win[0, 1] - pose.x, win[0, 2] - pose.y)
             return d, d + p.track_heading_weight * abs(wrap_angle(pose.theta - win[0, 3]))
-        ax, ay = xy[:-1, 0], xy[:-1, 1]
-        ex, ey = xy[1:, 0] - ax, xy[1:, 1] - ay
+        chords = win[:-1]
+        ax, ay = chords[:, 1], chords[:, 2]
+        ex, ey, length2 = chords[:, 7], chords[:, 8], chords[:, 9]
         rx, ry = pose.x - ax, pose.y - ay
-        length2 = np.maximum(ex * ex + ey * ey, 1e-300)
         t = np.minimum(np.maximum((rx * ex + ry * ey) / length2, 0.0), 1.0)
         dx, dy = rx - t * ex, ry - t * ey
         dist = np.sqrt(dx * dx + dy * dy)
-        heading = np.abs(np.mod(pose.theta - win[:-1, 3] + math.pi, 2.0 * math.pi) - math.pi)
+        heading = np.abs(np.mod(pose.theta - chords[:, 3] + math.pi, 2.0 * math.pi) - math.pi)
         combined = dist + p.track_heading_weight * heading
         return float(dist.min()), float(combined.min())
 

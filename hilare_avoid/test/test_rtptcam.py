@@ -19,6 +19,7 @@ from hilare_avoid.rtptcam import (
     TRANSITIONS,
     RtPtCam,
     SetPoint,
+    TrajectoryBuffer,
     first_crossing,
     next_state,
 )
@@ -203,3 +204,21 @@ def test_pilot_streams_are_consistent_with_their_speeds() -> None:
 
 def test_states_constant() -> None:
     assert set(STATES) == {NOMINAL, AVOIDANCE, SMOOTHING}
+
+
+def test_the_buffer_keeps_each_chord_equal_to_the_difference_of_its_ends() -> None:
+    # the chords are cached at push time; they must survive growth and the batched release
+    rng = np.random.default_rng(17)
+    buf = TrajectoryBuffer()
+    xy = np.cumsum(rng.uniform(-0.05, 0.05, (9000, 2)), axis=0)
+    xy[7000] = xy[6999]                                  # a repeated position: zero chord
+    for i, (x, y) in enumerate(xy.tolist()):
+        assert buf.push(SetPoint(0.05 * i, x, y, 0.0, 0.3, 0.0))
+        if i == 6000:
+            buf.release_before(5000)                     # past the trim threshold
+    win = buf.window
+    assert buf.first == 0 and len(win) == 9000 - 5000   # the batch release did happen
+    ex, ey = np.diff(win[:, 1]), np.diff(win[:, 2])
+    np.testing.assert_array_equal(win[:-1, 7], ex)
+    np.testing.assert_array_equal(win[:-1, 8], ey)
+    np.testing.assert_array_equal(win[:-1, 9], np.maximum(ex * ex + ey * ey, 1e-300))
