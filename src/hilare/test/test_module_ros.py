@@ -7,6 +7,9 @@ futures or conditions with timeouts, never fixed sleeps.
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -284,6 +287,37 @@ def test_reader_age_staleness_and_out_of_order_rejection(harness: RosHarness) ->
     assert reader.is_stale(0.0) is (reader.age() > 0.0)
 
 
+def test_the_age_of_measures_counts_from_their_acquisition_not_the_rewrite(
+        harness: RosHarness) -> None:
+    """Laser re-dates the segments it re-expresses: the header says when they were written,
+    ``acquired`` when the laser measured them; staleness of measures goes by the latter."""
+    from hilare_msgs.msg import Segments
+
+    node = harness.node("measures_io")
+    writer = PosterWriter(node, "/test/segments", Segments)
+    reader = PosterReader(node, "/test/segments", Segments)
+    now = node.get_clock().now()
+    t_now = now.nanoseconds * 1e-9
+    assert math.isinf(reader.measures_age(t_now)) and reader.fresh_measures(10.0) is None
+    rewritten = Segments()
+    rewritten.acquired = (now - Duration(seconds=0.4)).to_msg()
+    writer.write(rewritten, stamp=now)
+    harness.wait(lambda: reader.value is not None)
+    assert reader.age(t_now) == pytest.approx(0.0, abs=1e-6)
+    assert reader.measures_age(t_now) == pytest.approx(0.4, abs=1e-6)
+    assert reader.fresh(0.3, t_now) is not None and reader.fresh_measures(0.3, t_now) is None
+    assert reader.fresh_measures(0.5, t_now) is not None
+    unset = Segments()  # no acquisition stamp: the header's date
+    writer.write(unset, stamp=now + Duration(seconds=0.1))
+    harness.wait(lambda: reader.value is not None and reader.value.acquired.sec == 0)
+    assert reader.measures_age(t_now + 0.2) == pytest.approx(0.1, abs=1e-6)
+    ahead = Segments()  # measured after a backward clock jump's target: not fresh
+    ahead.acquired = (now + Duration(seconds=5.0)).to_msg()
+    writer.write(ahead, stamp=now + Duration(seconds=0.2))
+    harness.wait(lambda: reader.value is not None and reader.value.acquired.sec != 0)
+    assert math.isinf(reader.measures_age(t_now + 0.2))
+
+
 def test_follow_tracks_a_poster_named_at_run_time_and_ends_when_it_goes_stale(
     harness: RosHarness,
 ) -> None:
@@ -479,3 +513,45 @@ def test_a_request_whose_server_never_appears_ends_with_a_timeout_report(
     harness.wait(call, what="the held call's timeout")
     with pytest.raises(ServerUnavailableError, match="/nobody/set_step"):
         call.result()
+
+
+# ---------------------------------------------------------------- a module that dies
+def test_a_request_in_flight_ends_module_lost_when_its_module_process_is_killed(
+        harness: RosHarness) -> None:
+    """A killed process sends no final reply: the client learns of the death from the
+    liveliness of the module's control poster and ends the request MODULE_LOST."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(harness.context.get_domain_id()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    process = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from hilare.counter.node import main; "
+         "sys.exit(main())", "--ros-args", "-p", f"period:={PERIOD}"],
+        env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        client = ModuleClient(harness.node("survivor"), "counter", liveliness_lease_sec=1.0)
+        client.action_client("wait", CounterWait)
+        harness.wait(client.servers_ready, timeout=30.0, what="the counter process's servers")
+        handle = client.send("wait", CounterWait, duration=600.0)
+        harness.result(handle.intermediate, timeout=10.0, what="the wait under way")
+        process.kill()
+        process.communicate(timeout=10.0)
+        reply: FinalReply = harness.result(handle.final, timeout=10.0,
+                                           what="the reply for the killed module")
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert reply.status == GoalStatus.STATUS_ABORTED and reply.report.name == "MODULE_LOST"
+    assert "/counter" in reply.report.message and reply.result is None
+    assert client.lost_total == 1
+
+
+def test_a_live_module_is_not_taken_for_lost_over_requests_longer_than_the_lease(
+        rig: Rig) -> None:
+    with pytest.raises(ValueError, match="twice the control poster's lease"):
+        ModuleClient(rig.node, "counter", liveliness_lease_sec=0.5)
+    client = ModuleClient(rig.node, "counter", liveliness_lease_sec=1.0)
+    handles = [client.send("wait", CounterWait, duration=0.5 * k) for k in (1, 4, 7)]
+    replies = [rig.final(h) for h in handles]
+    assert [r.report.name for r in replies] == ["OK", "OK", "OK"]
+    assert replies[-1].result.waited >= 3.5 - 1e-9 and client.lost_total == 0

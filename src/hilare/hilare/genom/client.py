@@ -10,10 +10,17 @@ lost silently, and its future never completes (across processes, discovery takes
 milliseconds to seconds). Held requests go out when the server is matched, polled on a steady
 clock; after ``server_timeout_sec`` they end with a TIMEOUT report (actions) or a
 :class:`ServerUnavailableError` error (services).
+
+An execution request whose module dies while it runs would never get its final reply (a
+killed process sends none). The client watches the liveliness of the module's ``~/control``
+poster, whose writer DDS keeps asserting while the process lives: when it lapses for
+``liveliness_lease_sec``, every request in flight ends with a ``MODULE_LOST`` report, and its
+cancel is sent in case the module is only stalled, so that it does not carry on unwatched.
 """
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,18 +30,27 @@ from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from rclpy.client import Client
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.event_handler import QoSLivelinessChangedInfo, SubscriptionEventCallbacks
 from rclpy.executors import Executor
 from rclpy.node import Node
 from rclpy.task import Future
 
 from hilare.genom.conversions import report_from_msg
-from hilare.genom.poster import PosterReader
+from hilare.genom.poster import CONTROL_LEASE_SEC, CONTROL_POSTER_QOS, PosterReader
 from hilare.genom.reports import Report, ReportCatalog
 from hilare_msgs.msg import Activity as ActivityMsg
+from hilare_msgs.msg import ControlPoster
 from hilare_msgs.srv import Abort
 
 SERVER_POLL_SEC = 0.02
 SERVER_TIMEOUT_SEC = 10.0
+GUID_PREFIX_BYTES = 12
+"""An endpoint's gid begins with the GUID prefix of its DDS participant (one per context)."""
+LIVELINESS_LEASE_SEC = 2.0
+"""[s] silence of a module's process after which its requests in flight end MODULE_LOST:
+four of the control poster's 0.5 s leases, so that a process stalled by a loaded machine
+is not taken for dead."""
 
 
 class ServerUnavailableError(RuntimeError):
@@ -114,10 +130,19 @@ class ModuleClient:
     """Requests to one module ``name``, from any node."""
 
     def __init__(self, node: Node, module: str,
-                 server_timeout_sec: float = SERVER_TIMEOUT_SEC) -> None:
+                 server_timeout_sec: float = SERVER_TIMEOUT_SEC,
+                 liveliness_lease_sec: float = LIVELINESS_LEASE_SEC) -> None:
         self.node = node
         self.module = module
         self.server_timeout_sec = server_timeout_sec
+        if not liveliness_lease_sec >= 2.0 * CONTROL_LEASE_SEC:
+            # at the writer's own lease, a live module was taken for lost within a second
+            raise ValueError(f"liveliness_lease_sec must be >= {2.0 * CONTROL_LEASE_SEC:g} s "
+                             f"(twice the control poster's lease), got {liveliness_lease_sec}")
+        self.liveliness_lease_sec = liveliness_lease_sec
+        self._in_flight: list[ExecHandle] = []
+        self._liveliness: Any = None  # subscription to ~/control, made by the first send
+        self.lost_total = 0  # requests ended MODULE_LOST (diagnostics)
         self._actions: dict[str, ActionClient] = {}
         self._services: dict[str, Client] = {}
         self._held: list[_HeldRequest] = []
@@ -158,6 +183,42 @@ class ModuleClient:
     def _name(self, entity: str) -> str:
         return f"/{self.module}/{entity}"
 
+    def _watch_liveliness(self) -> None:
+        if self._liveliness is not None:
+            return
+        qos = copy.copy(CONTROL_POSTER_QOS)
+        qos.liveliness_lease_duration = Duration(seconds=self.liveliness_lease_sec)
+        self._liveliness = self.node.create_subscription(
+            ControlPoster, self._name("control"), lambda _msg: None, qos,
+            event_callbacks=SubscriptionEventCallbacks(liveliness=self._on_liveliness))
+
+    def _module_is_local(self) -> bool:
+        """True when the module's control writer is in this client's DDS participant: Fast
+        DDS does not assert automatic liveliness to readers of the same participant, which
+        saw such a module as lost whenever it wrote nothing for a lease (and it cannot die
+        without this process)."""
+        topic = self._name("control")
+        ours = [bytes(info.endpoint_gid[:GUID_PREFIX_BYTES])
+                for info in self.node.get_subscriptions_info_by_topic(topic)
+                if info.node_name == self.node.get_name()
+                and info.node_namespace == self.node.get_namespace()]
+        return any(bytes(info.endpoint_gid[:GUID_PREFIX_BYTES]) in ours
+                   for info in self.node.get_publishers_info_by_topic(topic))
+
+    def _on_liveliness(self, info: QoSLivelinessChangedInfo) -> None:
+        self._in_flight = [h for h in self._in_flight if not h.final.done()]
+        if info.alive_count > 0 or info.not_alive_count_change <= 0 or self._module_is_local():
+            return
+        why = (f"/{self.module} gave no sign of life for {self.liveliness_lease_sec:g} s "
+               "(its process is gone or stalled)")
+        for handle in self._in_flight:
+            if handle.goal_handle is not None:  # a stalled module must not carry on unwatched
+                handle.goal_handle.cancel_goal_async()
+            handle._finish(FinalReply(GoalStatus.STATUS_ABORTED, None,
+                                      ReportCatalog.MODULE_LOST.with_message(why)))
+            self.lost_total += 1
+        self._in_flight = []
+
     def action_client(self, request: str, action_type: type) -> ActionClient:
         """The (cached) action client of an execution request."""
         client = self._actions.get(request)
@@ -187,6 +248,9 @@ class ModuleClient:
             goal = action_type.Goal(**fields)
         handle = ExecHandle(request, on_feedback)
         client = self.action_client(request, action_type)
+        self._watch_liveliness()
+        self._in_flight = [h for h in self._in_flight if not h.final.done()]
+        self._in_flight.append(handle)
 
         def dispatch() -> None:
             client.send_goal_async(goal, feedback_callback=handle._feedback).add_done_callback(

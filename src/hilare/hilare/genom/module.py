@@ -39,7 +39,7 @@ from hilare.genom.activity import Activity, Codel, ExecRequest, Validator
 from hilare.genom.config import ModuleConfig, ParamInfo, check_value, coerce, param_infos
 from hilare.genom.conversions import activity_to_msg, report_to_msg, task_to_msg
 from hilare.genom.core import ModuleCore, TaskSpec
-from hilare.genom.poster import PosterReader, PosterWriter
+from hilare.genom.poster import CONTROL_POSTER_QOS, PosterReader, PosterWriter
 from hilare.genom.reports import Report, ReportCatalog
 from hilare.genom.states import ActivityState
 from hilare.genom.timing import TaskTiming
@@ -98,7 +98,8 @@ class GenomModule(Node, Generic[ConfigT]):
         self._param_infos: dict[str, ParamInfo] = {}
         self.config: ConfigT = self._declare_config()
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self._control_writer = PosterWriter(self, "~/control", ControlPoster)
+        self._control_writer = PosterWriter(self, "~/control", ControlPoster,
+                                            CONTROL_POSTER_QOS)
         self.create_service(Abort, "~/abort", self._on_abort, callback_group=self._control_group)
         self._control_timer = self.create_timer(
             self.config.control_poster_period,

@@ -12,8 +12,15 @@ from collections.abc import Callable
 from typing import Any, Generic, Optional, TypeVar
 
 from rclpy.callback_groups import CallbackGroup
+from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 from rclpy.time import Time
 
 POSTER_QOS = QoSProfile(
@@ -23,6 +30,22 @@ POSTER_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 """The one QoS of every poster, writer and reader alike."""
+
+CONTROL_LEASE_SEC = 0.5
+"""[s] the control poster's writer offers this liveliness lease: DDS asserts it for the live
+process (AUTOMATIC, whatever the module writes), so a reader asking a lease learns within it
+that the module's process is gone (SIGKILL says no goodbye; discovery forgets a dead
+participant only after its own lease, 20 s by default)."""
+
+CONTROL_POSTER_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    liveliness=LivelinessPolicy.AUTOMATIC,
+    liveliness_lease_duration=Duration(seconds=CONTROL_LEASE_SEC),
+)
+"""``~/control``: a poster whose liveliness tells clients that its module lives."""
 
 STREAM_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
@@ -55,10 +78,11 @@ def stamp_seconds(msg: Any) -> Optional[float]:
 class PosterWriter(Generic[MsgT]):
     """The owning module's end of a poster."""
 
-    def __init__(self, node: Node, topic: str, msg_type: type[MsgT]) -> None:
+    def __init__(self, node: Node, topic: str, msg_type: type[MsgT],
+                 qos: QoSProfile = POSTER_QOS) -> None:
         self.node = node
         self.msg_type = msg_type
-        self.publisher = node.create_publisher(msg_type, topic, POSTER_QOS)
+        self.publisher = node.create_publisher(msg_type, topic, qos)
         self.topic = self.publisher.topic_name
         self.writes = 0
         self.last: Optional[MsgT] = None
@@ -162,6 +186,25 @@ class PosterReader(Generic[MsgT]):
     def fresh(self, max_age: float, now: Optional[float] = None) -> Optional[MsgT]:
         """The cached value when it is at most ``max_age`` old, else None."""
         return None if self.is_stale(max_age, now) else self.value
+
+    def measures_age(self, now: Optional[float] = None) -> float:
+        """Seconds since the measures behind the value were taken: from the message's
+        ``acquired`` stamp when it has one, else :meth:`age`. Laser re-dates the segments it
+        re-expresses between scans, so their header alone hid a dead laser for as long as it
+        re-expressed (0.5 s) before a reader's own timeout began."""
+        age = self.age(now)
+        acquired = getattr(self.value, "acquired", None)
+        if acquired is None or math.isinf(age) or (acquired.sec == 0 and acquired.nanosec == 0):
+            return age
+        now = self._now() if now is None else now
+        taken = acquired.sec + 1e-9 * acquired.nanosec
+        if taken > now + FUTURE_TOLERANCE:
+            return math.inf
+        return max(age, now - taken)
+
+    def fresh_measures(self, max_age: float, now: Optional[float] = None) -> Optional[MsgT]:
+        """The cached value when its measures are at most ``max_age`` old, else None."""
+        return None if self.measures_age(now) > max_age else self.value
 
     def destroy(self) -> None:
         """Stop tracking the poster."""

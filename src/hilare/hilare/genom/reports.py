@@ -62,6 +62,8 @@ class ReportCatalog:
     ZOMBIE: ClassVar[Report] = Report(10, "ZOMBIE")
     SHUTDOWN: ClassVar[Report] = Report(11, "SHUTDOWN")
     TIMEOUT: ClassVar[Report] = Report(12, "TIMEOUT")
+    MODULE_LOST: ClassVar[Report] = Report(13, "MODULE_LOST")
+    """Client side: the module serving a request lost its liveliness (its process died)."""
 
     def __init_subclass__(cls, module_number: int = 0, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
