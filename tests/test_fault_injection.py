@@ -125,10 +125,11 @@ def test_a_sensor_stream_dropout_ends_the_goto_stale_and_stops_the_robot(
     topic = "/laser/segments" if stream == "scan" else "/us/segments"
     assert reply.report.name == "STALE_POSTER" and topic in reply.report.message
     began, speed, rest = braking(truth, dropped)
-    # detection: the sensor timeout of Avoid (0.5 s), after Laser's max_scan_age (0.5 s) for
-    # the laser, whose segments are re-expressed and re-dated until then; plus the last
-    # write's and Avoid's periods (50 ms each) and the 50 ms between truth samples
-    detection = (1.0 if stream == "scan" else 0.5) + 0.15
+    # detection: Avoid's sensor_brake_age (0.3 s) on the age of the measures (the segments'
+    # acquisition, not the re-expression Laser dates them with); plus the last scan's age at
+    # the dropout (100 ms; the sonar's 50 ms), Avoid's period and the 50 ms between truth
+    # samples: the issue's 0.5 s. The goto ends once they are sensor_timeout (1 s) old.
+    detection = 0.5
     assert began - dropped <= detection, (began - dropped, speed)
     assert rest - began <= speed / A_MAX + 0.15, (rest - began, speed)
     assert speed > 0.2 and truth[-1].collisions == 0
@@ -136,6 +137,35 @@ def test_a_sensor_stream_dropout_ends_the_goto_stale_and_stops_the_robot(
     assert abs(truth[-1].v) < REST and abs(truth[-1].w) < REST
     print(f"{stream} dropout: braking after {began - dropped:.2f} s from {speed:.2f} m/s, "
           f"at rest {rest - dropped:.2f} s after the dropout")
+
+
+@pytest.mark.timeout(120)
+def test_a_short_sensor_gap_brakes_the_robot_and_the_goto_carries_on(
+        avoid_run: tuple[InProcessRuntime, list[SimTruth]]) -> None:
+    """The laser falls silent for 0.7 s (a stalled process): Avoid brakes once the measures
+    are sensor_brake_age old, holds the robot, and drives on to the goal when scans return
+    before sensor_timeout."""
+    runtime, truth = avoid_run
+    avoid = runtime.modules["avoid"]
+    _client, goto = _goto_at_speed(runtime, truth, 2.5, 2.5)  # 1.3 m short of the east wall
+    sim = runtime.run.sim
+    publish_scan = sim._publish_scan
+    sim._publish_scan = lambda stamp: None
+    dropped = runtime.time
+    runtime.run_for(0.7)
+    sim._publish_scan = publish_scan
+    resumed = runtime.time
+    runtime.run_until(goto.final, 20.0, "the goto's reply")
+    reply = goto.final.result()
+    assert reply.report.name == "OK", reply.report
+    during = [t for t in truth if dropped <= stamp_of(t) <= resumed + 0.1]
+    speed = abs(during[0].v)
+    # braking began within 0.5 s and went on at the deceleration limit until the scans came
+    slowest = min(abs(t.v) for t in during)
+    assert slowest <= speed - A_MAX * (resumed - dropped - 0.5) + 0.05, (speed, slowest)
+    assert avoid.sensor_waits == 1 and truth[-1].collisions == 0
+    # the goal is the control point's, 0.3 m ahead of the axle; it went on after the gap
+    assert truth[-1].x - during[-1].x > 0.3 and abs(truth[-1].x + 0.3 - 2.5) < 0.1
 
 
 @pytest.mark.timeout(120)
@@ -172,8 +202,8 @@ def test_a_nan_storm_is_counted_and_the_robot_stops_short_of_the_obstacle(
     runtime.run_until(goto.final, 10.0, "the final reply")
     reply = goto.final.result()
     assert reply.report.name == "STALE_POSTER", reply.report
-    topic = "/us/segments" if "sonar" in streams else "/laser/segments"
-    assert topic in reply.report.message
+    stale = {"scan": "/laser/segments", "sonar": "/us/segments"}  # the first one to age ends it
+    assert any(stale[stream] in reply.report.message for stream in streams), reply.report
     began, speed, rest = braking(truth, stormed)
     runtime.run_for(2.0)  # the storm goes on
     assert laser.scans_rejected - scans0 == sent["scans"]
@@ -391,8 +421,8 @@ START, GOAL = (1.0, 1.2), (5.0, 1.2)  # 4 m along the south wall, clear of the b
 DETECTION = {  # [s] from the kill to the first braking command, by the modules' timeouts
     "loco": 0.25,   # the simulator's cmd_timeout: nobody commands the base any more
     "avoid": 0.3,   # Loco's track: /avoid/ref older than Avoid's reference_max_age
-    "laser": 0.5,   # Avoid: /laser/segments older than sensor_timeout (no re-expression)
-    "us": 0.5,      # Avoid: /us/segments older than sensor_timeout
+    "laser": 0.4,   # Avoid: measures older than sensor_brake_age (0.3 s), + a scan period
+    "us": 0.35,     # Avoid: measures older than sensor_brake_age (0.3 s), + a US period
 }
 POSTERS = {"loco": ("/loco/position", RobotPosition), "laser": ("/laser/segments", Segments),
            "us": ("/us/segments", Segments)}
@@ -464,9 +494,10 @@ def test_a_killed_module_process_stops_the_robot_and_a_restart_resumes_the_missi
         began, speed, rest = braking(truth, killed)
         assert began - killed <= DETECTION[victim] + PROCESS_SLACK, (began - killed, speed)
         assert rest - began <= speed / A_MAX + 0.15, (rest - began, speed)
-        if victim != "avoid":  # Avoid abandons the goto cleanly
-            runtime.run_until(goto.final, 5.0, "the goto's final reply")
-            assert goto.final.result().report.name == "STALE_POSTER"
+        # Avoid abandons the goto cleanly; a dead Avoid cannot reply, its client says so
+        runtime.run_until(goto.final, 5.0, "the goto's final reply")
+        expected = "MODULE_LOST" if victim == "avoid" else "STALE_POSTER"
+        assert goto.final.result().report.name == expected, goto.final.result().report
         # the others keep serving: every survivor answers a control request
         for name, client in survivors.items():
             answer = client.call("abort", Abort, activity_id=-1)
@@ -726,6 +757,8 @@ def test_a_killed_commander_stops_the_robot_and_its_restart_finishes_the_mission
         began, speed, rest = braking(truth, killed)
         assert began - killed <= 0.3 + PROCESS_SLACK, (began - killed, speed)
         assert rest - began <= speed / A_MAX + 0.15, (rest - began, speed)
+        runtime.run_until(mission.final, 5.0, "the mission's reply for the dead commander")
+        assert mission.final.result().report.name == "MODULE_LOST", mission.final.result()
         answer = loco.call("abort", Abort, activity_id=-1)
         runtime.run_until(answer, 5.0, "Loco's abort reply")
         assert answer.result().report.name == "OK"

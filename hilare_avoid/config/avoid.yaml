@@ -5,9 +5,12 @@
     period: 0.05              # [s], that of US
     profile: hilare2
     position_timeout: 0.2     # [s] older /loco/position stops the robot
-    sensor_timeout: 0.5       # [s] older /laser/segments or /us/segments stops the robot
+    sensor_brake_age: 0.3     # [s] segments of older measures (their `acquired` stamp): brake and wait
+    sensor_timeout: 1.0       # [s] segments of older measures end the motion with STALE_POSTER
     use_laser: true
     use_us: true
+    laser_memory: 5.0         # [s] laser geometry gone behind the laser's line, for braking only
+    laser_memory_radius: 1.5  # [m] remembered geometry used within this of the robot
     us_faces: "left,rear,right"   # sonar faces used; the laser covers the front
     virtual_matching: false   # known/unknown classes from US_VIR (needs us_vir running)
     mode: rotational          # or classical

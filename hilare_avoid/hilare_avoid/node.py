@@ -9,7 +9,10 @@ Loco to track, and the posters ``/avoid/segments`` (classified), ``/avoid/force`
 set-points go through unchanged (a filter, Annex A); off (``on_off``), everything goes through.
 
 The algorithms live in the ROS-free modules of this package; this file only wires topics.
-A stale position or sensor poster stops the robot and ends the motion with ``STALE_POSTER``.
+A stale position poster stops the robot and ends the motion with ``STALE_POSTER``. Sensor
+segments whose measures are older than ``sensor_brake_age`` make Avoid brake the robot to rest
+while the motion waits (a process stalled for a moment does not end a mission); older than
+``sensor_timeout``, the motion ends with ``STALE_POSTER``.
 """
 
 from __future__ import annotations
@@ -72,7 +75,11 @@ class AvoidConfig(ModuleConfig):
     profile: str = param("hilare2", "robot profile (name or YAML path)", read_only=True)
     position_timeout: float = param(0.2, "older /loco/position stops the robot [s]", min=0.01,
                                     max=5.0)
-    sensor_timeout: float = param(0.5, "older segments stop the robot [s]", min=0.05, max=5.0)
+    sensor_brake_age: float = param(0.3, "segments of older measures (their acquisition) make "
+                                    "the robot brake while the motion waits for fresh ones [s]",
+                                    min=0.05, max=5.0)
+    sensor_timeout: float = param(1.0, "segments of older measures end the motion with "
+                                  "STALE_POSTER [s]", min=0.05, max=10.0)
     use_laser: bool = param(True, "avoid what /laser/segments shows")
     use_us: bool = param(True, "avoid what /us/segments shows")
     us_faces: str = param("left,rear,right", "robot faces whose sonar segments are used "
@@ -165,6 +172,7 @@ class AvoidModule(GenomModule[AvoidConfig]):
         self.params = self._params_from_config()
         self.rejected_measures = 0
         self.braked_at_once = 0
+        self.sensor_waits = 0  # motions that braked to wait for late sensor measures
         """Commands corrected on new laser segments between cycles (:meth:`_check_at_once`)."""
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
@@ -234,6 +242,8 @@ class AvoidModule(GenomModule[AvoidConfig]):
                    f"{config.point_potential!r}"
         if config.eps_oc_max < config.eps_oc_min:
             return "eps_oc_max must be >= eps_oc_min"
+        if config.sensor_timeout < config.sensor_brake_age:
+            return "sensor_timeout must be >= sensor_brake_age"
         return None
 
     def on_config_changed(self, old: AvoidConfig, new: AvoidConfig) -> None:
@@ -261,17 +271,24 @@ class AvoidModule(GenomModule[AvoidConfig]):
             return None
         return _pose_of(msg), msg.v, msg.w
 
+    def _late_sensors(self, now: float) -> tuple[float, str]:
+        """The age of the oldest measures Avoid uses, and which poster they are on."""
+        ages = [(reader.measures_age(now), reader.topic) for name, reader in self.sensors.items()
+                if getattr(self.config, f"use_{name}")]
+        return max(ages, default=(0.0, ""))
+
     def _perceive(self, pose: Pose2D, now: float) -> tuple[Optional[ObstacleSet], str]:
-        """The obstacles in the current robot frame, or None and why (a stale poster)."""
+        """The obstacles in the current robot frame, or None and why (measures older than
+        ``sensor_brake_age``)."""
+        age, topic = self._late_sensors(now)
+        if age > self.config.sensor_brake_age:
+            what = "never received" if math.isinf(age) else f"measured {age:.2f} s ago"
+            return None, f"{topic} {what}"
         sets = []
         for name, reader in self.sensors.items():
             if not getattr(self.config, f"use_{name}"):
                 continue
-            msg = reader.fresh(self.config.sensor_timeout, now)
-            if msg is None:
-                age = reader.age(now)
-                what = "never received" if math.isinf(age) else f"{age:.2f} s old"
-                return None, f"{reader.topic} {what} (max {self.config.sensor_timeout} s)"
+            msg = reader.value
             if name == "us":
                 faces = {f.strip() for f in self.config.us_faces.split(",")}
                 msg = _with_labels(msg, faces)
@@ -443,21 +460,35 @@ class AvoidModule(GenomModule[AvoidConfig]):
         return S.END
 
     def _inputs(self, act: Activity) -> tuple[Optional[tuple[Pose2D, float, float]],
-                                              Optional[ObstacleSet], Optional[Report]]:
-        """Robot state and obstacles for this cycle, or the report that ends the motion."""
+                                              Optional[ObstacleSet], Optional[ActivityState]]:
+        """Robot state and obstacles for this cycle; or the state to return at once: END
+        with the report that ends the motion, or EXEC while the robot brakes for late
+        sensor measures."""
         robot = self._robot(act.now)
         if robot is None:
-            return None, None, ReportCatalog.STALE_POSTER.with_message(
-                f"/loco/position older than {self.config.position_timeout} s: robot stopped")
+            return None, None, self._end(act, ReportCatalog.STALE_POSTER.with_message(
+                f"/loco/position older than {self.config.position_timeout} s: robot stopped"))
         obstacles, why = self._perceive(robot[0], act.now)
         if obstacles is None:
-            return robot, None, ReportCatalog.STALE_POSTER.with_message(
-                f"{why}: robot stopped")
+            age, _topic = self._late_sensors(act.now)
+            if age > self.config.sensor_timeout:
+                return robot, None, self._end(act, ReportCatalog.STALE_POSTER.with_message(
+                    f"{why} (max {self.config.sensor_timeout} s): robot stopped"))
+            if getattr(act.data, "late_since", None) is None:
+                act.data.late_since = act.now
+                self.sensor_waits += 1
+                self.get_logger().warning(
+                    f"{why} (brake at {self.config.sensor_brake_age} s, end at "
+                    f"{self.config.sensor_timeout} s): braking until fresh measures come")
+            self._send_ref(0.0, 0.0)  # Loco brakes at its deceleration limit
+            loco_failed = self._drive(act)
+            return robot, None, None if loco_failed is None else self._end(act, loco_failed)
+        act.data.late_since = None
         if not self.config.enabled:
             obstacles = ObstacleSet.empty()
         loco_failed = self._drive(act)
         if loco_failed is not None:
-            return robot, obstacles, loco_failed
+            return robot, obstacles, self._end(act, loco_failed)
         return robot, obstacles, None
 
     def _outcome(self, act: Activity, status: str) -> Optional[Report]:
@@ -493,9 +524,9 @@ class AvoidModule(GenomModule[AvoidConfig]):
         return self._goto_main(act)
 
     def _goto_main(self, act: Activity) -> ActivityState:
-        robot, obstacles, failure = self._inputs(act)
-        if failure is not None or robot is None or obstacles is None:
-            return self._end(act, failure or ReportCatalog.STALE_POSTER)
+        robot, obstacles, ended = self._inputs(act)
+        if ended is not None or robot is None or obstacles is None:
+            return ended or S.EXEC  # EXEC: braking for late measures
         pose, v, w = robot
         v, w = self._speeds(act, v, w)
         out = act.data.rtcam.step(pose, v, w, obstacles, (act.goal.x, act.goal.y),
@@ -588,9 +619,9 @@ class AvoidModule(GenomModule[AvoidConfig]):
                 self._write_state(act.now, "track", "BUFFERING", None, None,
                                   tracker.buffered_length())
             return S.EXEC
-        robot, obstacles, failure = self._inputs(act)
-        if failure is not None or robot is None or obstacles is None:
-            return self._end(act, failure or ReportCatalog.STALE_POSTER)
+        robot, obstacles, ended = self._inputs(act)
+        if ended is not None or robot is None or obstacles is None:
+            return ended or S.EXEC  # EXEC: braking for late measures
         pose, v, w = robot
         v, w = self._speeds(act, v, w)
         out = tracker.step(pose, v, w, obstacles, self.config.period, act.now)
@@ -658,9 +689,9 @@ class AvoidModule(GenomModule[AvoidConfig]):
         return self._turn_main(act)
 
     def _turn_main(self, act: Activity) -> ActivityState:
-        robot, obstacles, failure = self._inputs(act)
-        if failure is not None or robot is None or obstacles is None:
-            return self._end(act, failure or ReportCatalog.STALE_POSTER)
+        robot, obstacles, ended = self._inputs(act)
+        if ended is not None or robot is None or obstacles is None:
+            return ended or S.EXEC  # EXEC: braking for late measures
         pose, _, w = robot
         error = wrap_angle(act.data.target - pose.theta)
         tolerance = act.goal.tolerance or 0.02
@@ -709,9 +740,9 @@ class AvoidModule(GenomModule[AvoidConfig]):
         return self._get_out_main(act)
 
     def _get_out_main(self, act: Activity) -> ActivityState:
-        robot, obstacles, failure = self._inputs(act)
-        if failure is not None or robot is None or obstacles is None:
-            return self._end(act, failure or ReportCatalog.STALE_POSTER)
+        robot, obstacles, ended = self._inputs(act)
+        if ended is not None or robot is None or obstacles is None:
+            return ended or S.EXEC  # EXEC: braking for late measures
         pose, v, w = robot
         rtcam: RtCam = act.data.rtcam
         v, w = self._speeds(act, v, w)

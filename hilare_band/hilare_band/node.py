@@ -116,7 +116,8 @@ class BandConfig(ModuleConfig):
                                     "[m]", min=0.01, max=5.0)
     position_timeout: float = param(0.2, "older /loco/position stops the robot [s]", min=0.01,
                                     max=5.0)
-    sensor_timeout: float = param(0.5, "older segments stop the robot [s]", min=0.05, max=5.0)
+    sensor_timeout: float = param(0.5, "segments of older measures stop the robot [s]",
+                                  min=0.05, max=5.0)
     use_laser: bool = param(True, "deform against what /laser/segments shows")
     use_us: bool = param(True, "deform against what /us/segments shows")
     use_us_vir: bool = param(False, "deform against the known map too, through US_VIR's "
@@ -366,9 +367,9 @@ class BandModule(GenomModule[BandConfig]):
         for name, reader in self.sensors.items():
             if not getattr(self.config, f"use_{name}"):
                 continue
-            age = reader.age(now)
+            age = reader.measures_age(now)
             if age > self.config.sensor_timeout:
-                what = "never received" if math.isinf(age) else f"{age:.2f} s old"
+                what = "never received" if math.isinf(age) else f"measured {age:.2f} s ago"
                 return f"{reader.topic} {what} (max {self.config.sensor_timeout} s)"
         return None
 

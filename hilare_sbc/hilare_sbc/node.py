@@ -145,7 +145,7 @@ class SbcConfig(ModuleConfig):
     profile: str = param("hilare2", "robot profile (name or YAML path)", read_only=True)
     position_timeout: float = param(0.2, "older /loco/position stops the robot [s]",
                                     min=0.01, max=5.0)
-    sensor_timeout: float = param(0.5, "older /us/* or /laser/segments stops the robot [s]",
+    sensor_timeout: float = param(0.5, "older measures on /us/* or /laser/segments stop it [s]",
                                   min=0.05, max=5.0)
     use_laser: bool = param(True, "read /laser/segments (stale: STALE_POSTER)")
     use_us: bool = param(True, "read /us/echos and /us/segments (stale: STALE_POSTER)")
@@ -483,8 +483,8 @@ class SbcModule(GenomModule[SbcConfig]):
 
     # ----------------------------------------------------------------- perception
     def _stale(self, reader: PosterReader[Any], max_age: float, now: float) -> Report:
-        age = reader.age(now)
-        what = "never received" if math.isinf(age) else f"{age:.2f} s old"
+        age = reader.measures_age(now)
+        what = "never received" if math.isinf(age) else f"measured {age:.2f} s ago"
         return ReportCatalog.STALE_POSTER.with_message(
             f"{reader.topic} {what} (max {max_age} s): robot stopped")
 
@@ -512,7 +512,7 @@ class SbcModule(GenomModule[SbcConfig]):
             readers.append(("laser", self.laser_segments))
         seen: dict[str, Any] = {}
         for key, reader in readers:
-            msg = reader.fresh(cfg.sensor_timeout, now)
+            msg = reader.fresh_measures(cfg.sensor_timeout, now)
             if msg is None:
                 return None, self._stale(reader, cfg.sensor_timeout, now)
             try:
