@@ -20,7 +20,7 @@
     goal_tolerance: 0.1          # [m]
     max_start_offset: 0.5        # [m]
     position_timeout: 0.2        # [s]
-    sensor_timeout: 0.5          # [s]
+    sensor_timeout: 0.5          # [s] segments of older measures stop the run
     use_laser: true
     use_us: true
     use_us_vir: false            # known map through US_VIR's virtual echoes (needs us_vir)
