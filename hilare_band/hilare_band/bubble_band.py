@@ -271,6 +271,7 @@ class BubbleBand:
         self._history: list[tuple[float, int]] = []
         self._adjacent: Optional[FloatArray] = None
         self._skip_paths: Optional[MetricPaths] = None
+        self._adjacent_paths: Optional[MetricPaths] = None
         self._set_prepared(obstacles)
         self._refresh_radii()
 
@@ -533,8 +534,12 @@ class BubbleBand:
         wanted_first[: n - 1, :2] = self.movable[:-1, None]
         wanted_second[: n - 1, :2] = self.movable[1:, None]
         wanted_first[n - 1:] = self.movable[1:-1, None]
+        adjacent = self._adjacent_paths
+        known = adjacent.length if (
+            adjacent is not None and np.array_equal(adjacent.start, c[:-1])
+            and np.array_equal(adjacent.goal, c[1:])) else None
         d_all, g_first, g_second = self.metric.distance_gradients(
-            pairs_a, pairs_b, wanted_first, wanted_second
+            pairs_a, pairs_b, wanted_first, wanted_second, known=known
         )
         d_adj, d_bary = d_all[: n - 1], d_all[n - 1:]
         g_fwd = g_first[: n - 1]  # ∂d(p_i, p_{i+1})/∂p_i
@@ -629,6 +634,7 @@ class BubbleBand:
             both = paths.length
             d_adj, d_skip = both[: n - 1], both[n - 1:]
             self._skip_paths = paths.take(slice(n - 1, None))
+            self._adjacent_paths = paths.take(slice(0, n - 1))
             broken = connected_before & (d_adj > new_r[:-1] + new_r[1:] + 1e-9)
             ends = np.zeros(n, dtype=bool)
             ends[:-1] |= broken

@@ -98,12 +98,14 @@ class BubbleMetric(Protocol):
 
     def distance_gradients(
         self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
-        wanted_q: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None, known: Optional[FloatArray] = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(N,) distances, (N, 3) ∂d/∂p and (N, 3) ∂d/∂q.
 
         ``wanted_p``/``wanted_q``: (N, 3) masks of the partial derivatives the caller uses
-        (default: all); a metric may skip the others, which then come back NaN.
+        (default: all); a metric may skip the others, which then come back NaN. ``known``:
+        the distances of the first pairs, as :meth:`distance` gives them (a metric may take
+        them instead of solving those pairs again).
         """
 
     def interpolate(self, p: ArrayLike, q: ArrayLike, fraction: ArrayLike) -> FloatArray:
@@ -146,16 +148,18 @@ def _fd_gradients(
 def _fd_gradients_wanted(
     p: FloatArray, q: FloatArray, step: FloatArray, distance_of: _DistanceFn,
     wanted_p: Optional[BoolArray], wanted_q: Optional[BoolArray],
+    known: Optional[FloatArray] = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """:func:`_fd_gradients` on the wanted (pair, axis) entries only, NaN elsewhere.
 
     The distance is computed pair by pair, so each wanted difference is what the full batch
-    gives, bit for bit.
+    gives, bit for bit. ``known``: d of the first pairs, taken as given (not solved again).
     """
     n = p.shape[0]
     masks = [np.broadcast_to(True if w is None else np.asarray(w, dtype=bool), (n, 3))
              for w in (wanted_p, wanted_q)]
-    ps, qs = [p], [q]
+    given = 0 if known is None else int(known.shape[0])
+    ps, qs = [p[given:]], [q[given:]]
     blocks: list[tuple[int, int, NDArray[np.intp]]] = []  # (side, axis, pairs)
     for side in (0, 1):
         for k in range(3):
@@ -168,6 +172,8 @@ def _fd_gradients_wanted(
             qs.append(q[rows] if side == 0 else moved)
             blocks.append((side, k, rows))
     values = distance_of(np.concatenate(ps), np.concatenate(qs))
+    if known is not None:
+        values = np.concatenate([np.asarray(known, dtype=np.float64), values])
     dist = values[:n].copy()
     grads = (np.full((n, 3), np.nan), np.full((n, 3), np.nan))
     start = n
@@ -335,11 +341,11 @@ class DiffDriveMetric:
 
     def distance_gradients(
         self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
-        wanted_q: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None, known: Optional[FloatArray] = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Distances and their forward-difference gradients on both ends, all of them: the
         cost is a few array operations, cheaper to difference in full than to gather the
-        ``wanted_*`` partials."""
+        ``wanted_*`` partials or to take the ``known`` distances."""
         pa, qa = _pairs(p, q)
         step = np.array([1.0, 1.0, 1.0 / self.angular_scale]) * FD_STEP * max(
             1.0, self.angular_scale
@@ -454,16 +460,18 @@ class ReedsSheppMetric:
 
     def distance_gradients(
         self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
-        wanted_q: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None, known: Optional[FloatArray] = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``d_cc`` and its forward-difference gradients on both ends, in one batch; with
         masks, the wanted partials only (NaN elsewhere): each difference is a whole
-        44-candidate solve, the band needs about 9 of the 14 per bubble."""
+        44-candidate solve, the band needs about 9 of the 14 per bubble. ``known`` distances
+        of the first pairs (the band's adjacent pairs, solved by its last safety check) are
+        not solved again."""
         pa, qa = _pairs(p, q)
         step = np.array([1.0, 1.0, 1.0 / self.turning_radius]) * FD_STEP * self.turning_radius
-        if wanted_p is None and wanted_q is None:
+        if wanted_p is None and wanted_q is None and known is None:
             return _fd_gradients(pa, qa, step, self._distance)
-        return _fd_gradients_wanted(pa, qa, step, self._distance, wanted_p, wanted_q)
+        return _fd_gradients_wanted(pa, qa, step, self._distance, wanted_p, wanted_q, known)
 
     def _distance(self, p: FloatArray, q: FloatArray) -> FloatArray:
         return reeds_shepp.distance(p, q, self.turning_radius)
@@ -508,12 +516,8 @@ class ReedsSheppMetric:
         if len(prepared) > 0:
             euclid, closest = point_segment_distances(cfg[:, :2], prepared.starts, prepared.ends)
             # upper bound: d_cp at the Euclidean closest points of the few nearest segments
-            m = euclid.shape[1]
-            near = min(NEAREST_FOR_BOUND, m)
-            idx = np.argpartition(euclid, near - 1, axis=1)[:, :near] if near < m else \
-                np.broadcast_to(np.arange(m), (n, m))
             rows_n = np.arange(n)[:, None]
-            pts = closest[rows_n, idx]
+            pts = closest[rows_n, _nearest_columns(euclid, NEAREST_FOR_BOUND)]
             cos_t, sin_t = np.cos(cfg[:, 2])[:, None], np.sin(cfg[:, 2])[:, None]
             dx = pts[..., 0] - cfg[:, 0:1]
             dy = pts[..., 1] - cfg[:, 1:2]
@@ -548,6 +552,23 @@ class ReedsSheppMetric:
             grad[inside] = out.gradient
         radius = np.where(colliding, 0.0, radius)
         return Clearance(radius, grad, colliding, witness)
+
+
+def _nearest_columns(values: FloatArray, count: int) -> NDArray[np.intp]:
+    """(N, min(count, M)) columns of the ``count`` least values of each row (N, M) (the first
+    of equal ones): repeated argmins, several times faster than ``np.argpartition`` for the
+    few columns the bound of :meth:`ReedsSheppMetric.free_radius` takes."""
+    n, m = values.shape
+    if count >= m:
+        return np.broadcast_to(np.arange(m), (n, m))
+    work = values.copy()
+    rows = np.arange(n)
+    out = np.empty((n, count), dtype=np.intp)
+    for k in range(count):
+        col = np.argmin(work, axis=1)
+        out[:, k] = col
+        work[rows, col] = np.inf
+    return out
 
 
 def metric_for_profile(

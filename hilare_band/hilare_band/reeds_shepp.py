@@ -744,6 +744,11 @@ _CANDIDATES_PER_QUADRANT = 10
 _CANDIDATE_COUNT_SEGMENT = 4 + 4 * _CANDIDATES_PER_QUADRANT + len(_SAFEGUARD_SAMPLES)
 
 
+def _mirrored(first: FloatArray) -> FloatArray:
+    """(K, 8) values of the eight cases from those (K, 4) of the first four: case 7 − j is j."""
+    return np.concatenate([first, first[:, ::-1]], axis=1)
+
+
 def segment_candidates(a: FloatArray, b: FloatArray, radius: float) -> FloatArray:
     """Parameters λ (K, C) on the segments a→b (robot frame, (K, 2)) where d_cp may be least.
 
@@ -780,14 +785,17 @@ def segment_candidates(a: FloatArray, b: FloatArray, radius: float) -> FloatArra
     nux = _NORMAL_SIGNS * (-efy / norm[:, None])
     nuy = _NORMAL_SIGNS * (efx / norm[:, None])
     per_side = np.empty((k, 8, 4))
+    # the case 7 − j has the ν of the case j (fold and side flip both signs, exactly), so the
+    # angles of ν are solved on the first four cases and mirrored
+    v4 = np.arctan2(nuy[:, :4], nux[:, :4])
+    u4 = np.arctan2(-nux[:, :4], nuy[:, :4])
+    sin_v, cos_v = _mirrored(np.sin(v4)), _mirrored(np.cos(v4))
+    cos_u, sin_u = _mirrored(np.cos(u4)), _mirrored(np.sin(u4))
     # j3: final straight piece along ν, tangent point T(v) on C_L
-    v = np.arctan2(nuy, nux)
-    tx, ty = r * np.sin(v), r * (1.0 - np.cos(v))
+    tx, ty = r * sin_v, r * (1.0 - cos_v)
     d = nux * (afx - tx) + nuy * (afy - ty)
     per_side[:, :, 0] = ((tx + d * nux - afx) * efx + (ty + d * nuy - afy) * efy) / safe8
     # j1: final straight piece along ν = (−sin u, cos u), starting at Q(u)
-    u = np.arctan2(-nux, nuy)
-    cos_u, sin_u = np.cos(u), np.sin(u)
     qx = r * cos_u - 2.0 * r * sin_u
     qy = r * sin_u + 2.0 * r * cos_u - r
     d = nux * (afx - qx) + nuy * (afy - qy)

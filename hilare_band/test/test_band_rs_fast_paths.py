@@ -18,6 +18,7 @@ from shapely.geometry import box
 
 from hilare.models.geometry import FloatArray
 from hilare.models.robot import load_profile
+from hilare_band import metrics
 from hilare_band import reeds_shepp as rs
 from hilare_band.bubble_band import BubbleBand, BubbleBandParams
 from hilare_band.metrics import DiffDriveMetric, MetricPaths, ReedsSheppMetric
@@ -522,6 +523,37 @@ def test_wanted_differences_equal_the_full_batch(metric: ReedsSheppMetric | Diff
     d, gp, gq = metric.distance_gradients(p, q, wanted_p=wanted_p)
     assert np.array_equal(gq, gq_full)
     assert np.array_equal(gp[wanted_p], gp_full[wanted_p])
+    # the distances of the first pairs given (as the safety check's paths have them)
+    known = metric.shortest_paths(p[:120], q[:120]).length
+    d, gp, gq = metric.distance_gradients(p, q, wanted_p, wanted_q, known=known)
+    assert np.array_equal(d, d_full)
+    for got, full, wanted in ((gp, gp_full, wanted_p), (gq, gq_full, wanted_q)):
+        assert np.array_equal(got[wanted], full[wanted])
+
+
+def test_a_given_distance_is_not_solved_again(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Reeds–Shepp differences with known distances solve the other pairs only (a wrong
+    known value shows in the result: it is taken as given)."""
+    metric = ReedsSheppMetric(0.5)
+    rng = np.random.default_rng(31)
+    p, q = _configs(rng, 50), _configs(rng, 50)
+    wanted = np.zeros((50, 3), dtype=bool)
+    wanted[:, 0] = True
+    sizes: list[int] = []
+    original = rs.distance
+
+    def counting(a: FloatArray, b: FloatArray, radius: float) -> FloatArray:
+        sizes.append(len(a))
+        return original(a, b, radius)
+
+    monkeypatch.setattr(rs, "distance", counting)
+    known = metric.distance(p[:20], q[:20]) + 1.0
+    sizes.clear()
+    d, _, _ = metric.distance_gradients(p, q, wanted, np.zeros((50, 3), dtype=bool),
+                                         known=known)
+    assert sizes == [30 + 50]
+    assert np.array_equal(d[:20], known)
+    assert np.array_equal(d[20:], original(p[20:], q[20:], 0.5))
 
 
 # -- the band: whole updates against the reference code -----------------------------------------
@@ -533,7 +565,8 @@ class _AsBeforeReedsShepp(ReedsSheppMetric):
     alone for the safety check, barycentre paths solved again at each update."""
 
     def distance_gradients(
-        self, p: FloatArray, q: FloatArray, wanted_p: object = None, wanted_q: object = None
+        self, p: FloatArray, q: FloatArray, wanted_p: object = None, wanted_q: object = None,
+        known: object = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         return super().distance_gradients(p, q)
 
@@ -616,6 +649,43 @@ def test_solved_paths_interpolate_as_a_fresh_solve(metric: ReedsSheppMetric | Di
                           metric.interpolate(p[100:], q[100:], fraction[100:]))
 
 
+def test_free_radius_bound_from_repeated_argmins_equals_the_argpartition_one(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The four nearest segments of the d_cs upper bound found by repeated argmins (ties to
+    the first) give the free radii, gradients and witnesses of ``np.argpartition``'s, among
+    polygons whose edges meet (equal Euclidean distances at shared corners)."""
+    rng = np.random.default_rng(32)
+    metric = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5)
+    polygons = [box(x, y, x + w, y + h) for x, y, w, h in
+                rng.uniform([0.0, 0.0, 0.1, 0.1], [10.0, 10.0, 1.0, 1.0], (12, 4))]
+    starts = rng.uniform(0.0, 10.0, (30, 2))
+    obstacles = ObstacleSet.from_polygons(polygons).merged(
+        ObstacleSet.from_segments(starts, starts + rng.uniform(-1.5, 1.5, (30, 2))))
+    prepared = metric.prepare(obstacles)
+    configs = _configs(rng, 400, span=6.0) + np.array([5.0, 5.0, 0.0])
+    few = ObstacleSet.from_segments(starts[:3], starts[:3] + 1.0)  # fewer than four
+    fast = [metric.free_radius(configs, prepared), metric.free_radius(configs, few)]
+
+    def by_argpartition(values: FloatArray, count: int) -> NDArray[np.intp]:
+        m = values.shape[1]
+        if count >= m:
+            return np.broadcast_to(np.arange(m), (values.shape[0], m))
+        return np.argpartition(values, count - 1, axis=1)[:, :count]
+
+    monkeypatch.setattr(metrics, "_nearest_columns", by_argpartition)
+    ref = [metric.free_radius(configs, prepared), metric.free_radius(configs, few)]
+    for got, want in zip(fast, ref, strict=True):
+        for name in ("distance", "gradient", "colliding", "witness"):
+            assert np.array_equal(getattr(got, name), getattr(want, name), equal_nan=True)
+    assert 0 < fast[0].colliding.sum() < 300
+    values = rng.integers(0, 5, (200, 40)).astype(float)  # many ties
+    nearest = metrics._nearest_columns(values, 4)
+    assert np.array_equal(np.sort(np.take_along_axis(values, nearest, axis=1), axis=1),
+                          np.sort(values, axis=1)[:, :4])
+    assert np.all(np.sort(nearest, axis=1)[:, 1:] != np.sort(nearest, axis=1)[:, :-1])
+
+
 def test_the_band_interpolates_along_the_paths_of_its_safety_check(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -648,3 +718,31 @@ def test_the_band_interpolates_along_the_paths_of_its_safety_check(
     solves.clear()
     band.update()
     assert solves == [18]
+
+
+def test_the_band_takes_its_adjacent_distances_from_the_last_safety_check(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The forces' differences solve the adjacent pairs again only when the centres changed
+    since the last safety check (here: the first update, and after set_start)."""
+    metric = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5)
+    walls = ObstacleSet.from_segments([[0.0, 0.0], [0.0, 2.8]], [[30.0, 0.0], [30.0, 2.8]])
+    centres = np.column_stack([2.0 + 1.2 * np.arange(20), np.full(20, 1.4), np.zeros(20)])
+    band = BubbleBand(centres, metric, walls,
+                      BubbleBandParams.for_turning_radius(0.5, influence_distance=1.5))
+    known_sizes: list[int] = []
+    original = ReedsSheppMetric.distance_gradients
+
+    def recording(self: ReedsSheppMetric, p: FloatArray, q: FloatArray, wanted_p: Any = None,
+                  wanted_q: Any = None, known: Any = None) -> tuple[Any, ...]:
+        known_sizes.append(0 if known is None else len(known))
+        return original(self, p, q, wanted_p, wanted_q, known)
+
+    monkeypatch.setattr(ReedsSheppMetric, "distance_gradients", recording)
+    for _ in range(4):
+        report = band.update()
+        assert report.inserted == report.deleted == 0
+    assert known_sizes == [0, 19, 19, 19]
+    band.set_start(band.centres[0] + np.array([0.01, 0.0, 0.0]))
+    band.update()
+    assert known_sizes[-1] == 0
