@@ -195,22 +195,24 @@ class ForceField:
                     active += 1
         if pts.shape[0]:
             d, normal, contact = point_body_contacts(body.front, body.back, body.half_width, pts)
-            min_distance = min(min_distance, float(d.min()))
+            min_distance = min(min_distance, float(np.minimum.reduce(d)))
             close = d < self.stop_horizon
             near_contacts.append(contact[close])
             near_normals.append(normal[close])
             near_gaps.append(d[close])
-            d0 = np.where(obstacles.point_known, d0_known, d0_unknown)
+            known = obstacles.point_known
+            d0 = np.where(known, d0_known, d0_unknown)
             near = d < d0
-            if near.any():
-                k1 = np.where(obstacles.point_known[near], k1_known, self._k1_unknown)
+            count = int(np.count_nonzero(near))
+            if count:
+                k1 = np.where(known[near], k1_known, self._k1_unknown)
                 f_n = potentials.point_forces(
                     d[near], d0[near], k1, p.k2, p.point_potential, p.d_floor
                 )
                 point_force = (f_n @ normal[near]).tolist()
                 fx += point_force[0]
                 fy += point_force[1]
-                active += int(near.sum())
+                active += count
         safety = obstacles.safety_points
         if safety.shape[0]:
             # the rotation-aware braking constraints and the free travel only: no potential
