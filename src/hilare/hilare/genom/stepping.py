@@ -13,7 +13,10 @@ same on a quiet or a loaded machine and the same script gives the same run.
 
 from __future__ import annotations
 
+import ctypes
 import inspect
+import sys
+import threading
 import time
 import weakref
 from collections.abc import Callable
@@ -48,6 +51,10 @@ livelock guard: a step of the full suite runs a few dozen)."""
 DELIVERY_CHECK_TOPIC = "/_hilare/delivery_check"
 MATCH_TIMEOUT = 2.0
 """[s] of wall time :class:`LocalMatching` waits for a publisher to match a local reader."""
+PR_SET_TIMERSLACK = 29  # prctl(2), <linux/prctl.h>
+TIGHT_TIMER_SLACK_NS = 1
+"""Timer slack of a thread that runs passes: Fast DDS's zero-timeout wait arms a timer that
+Linux lets expire up to the slack late (50 µs by default), which tripled a pass's wall time."""
 
 
 class SteppingExecutor(SingleThreadedExecutor):
@@ -76,6 +83,7 @@ class SteppingExecutor(SingleThreadedExecutor):
         self._plan: Optional[_PassPlan] = None  # None: an entity came or went since
         self._wait_set: Any = None
         self._wait_set_size: tuple[int, ...] = ()
+        self._tight_threads: set[int] = set()
 
     def add_node(self, node: Node) -> bool:
         added = super().add_node(node)
@@ -184,6 +192,9 @@ class SteppingExecutor(SingleThreadedExecutor):
                                if not t[0].done() and not t[0].cancelled()]
             plan = self._plan or self._make_plan()  # a task may have made an entity
 
+        if threading.get_ident() not in self._tight_threads:
+            self._tight_threads.add(threading.get_ident())
+            tighten_timer_slack()
         busy = plan.busy_entities()
         wait_set = self._fill_wait_set(plan, busy)
         wait_set.wait(0)
@@ -398,6 +409,18 @@ class _PassPlan:
             return frozenset()
         return frozenset(e for e in self.entities
                          if e._executor_event or not e.callback_group.can_execute(e))
+
+
+def tighten_timer_slack() -> bool:
+    """Set the calling thread's timer slack to :data:`TIGHT_TIMER_SLACK_NS` (Linux only);
+    whether it was set. Timed waits of the thread then end when due, not up to 50 µs later."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return bool(libc.prctl(PR_SET_TIMERSLACK, TIGHT_TIMER_SLACK_NS, 0, 0, 0) == 0)
+    except (OSError, AttributeError):
+        return False
 
 
 def _still_in(entity: Any, node_plan: _NodePlan) -> bool:
