@@ -44,17 +44,19 @@ def segment_match_matrix(
     dot = sx * vx + sy * vy                                      # (n, k)
     flip = dot < 0.0
     # reorient s_v: swap its ends where s · s_v < 0
-    start_x = np.where(flip, virtual[None, :, 2], virtual[None, :, 0])
-    start_y = np.where(flip, virtual[None, :, 3], virtual[None, :, 1])
-    end_x = np.where(flip, virtual[None, :, 0], virtual[None, :, 2])
-    end_y = np.where(flip, virtual[None, :, 1], virtual[None, :, 3])
+    v_ax, v_ay, v_bx, v_by = virtual[:, 0], virtual[:, 1], virtual[:, 2], virtual[:, 3]
+    start_x = np.where(flip, v_bx, v_ax)
+    start_y = np.where(flip, v_by, v_ay)
+    end_x = np.where(flip, v_ax, v_bx)
+    end_y = np.where(flip, v_ay, v_by)
     d1x, d1y = start_x - real[:, 0:1], start_y - real[:, 1:2]
     d2x, d2y = end_x - real[:, 2:3], end_y - real[:, 3:4]
     len_s = np.sqrt(sx * sx + sy * sy)
     len_v = np.sqrt(vx * vx + vy * vy)
-    ovx, ovy = end_x - start_x, end_y - start_y
-    area = 0.5 * np.abs(sx * d1y - sy * d1x) + 0.5 * np.abs(ovx * d2y - ovy * d2x)
-    test_area = area <= eps_s * (len_v + len_s)
+    # twice the area: the reoriented s_v is ±s_v exactly, so |K(s_v ∧ d2)| is unchanged; the
+    # halves are dropped on both sides (scaling by 2 is exact, the test is the same)
+    twice_area = np.abs(sx * d1y - sy * d1x) + np.abs(vx * d2y - vy * d2x)
+    test_area = twice_area <= (2.0 * eps_s) * (len_v + len_s)
     gap = np.sqrt(d1x * d1x + d1y * d1y) + np.sqrt(d2x * d2x + d2y * d2y)
     test_gap = gap <= len_v + len_s + 2.0 * eps_d
     # |angle| ≤ ε_θ  ⇔  |s·s_v| ≥ cos(ε_θ)|s||s_v|
@@ -120,8 +122,11 @@ def classify(
     """
     vs = as_rows(virtual_segments, 4, "virtual segments")
     vp = as_rows(virtual_points, 2, "virtual points")
-    vs = vs[np.isfinite(vs).all(axis=1)]
-    vp = vp[np.isfinite(vp).all(axis=1)]
+    # (a copy of every row only when one of them is not finite)
+    if not np.isfinite(vs).all():
+        vs = vs[np.isfinite(vs).all(axis=1)]
+    if not np.isfinite(vp).all():
+        vp = vp[np.isfinite(vp).all(axis=1)]
     seg_known = np.asarray(
         segment_match_matrix(
             obstacles.segments, vs, params.eps_s, params.eps_d, params.eps_theta

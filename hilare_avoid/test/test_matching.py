@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hilare_avoid.matching import classify, match_points, match_segments
+from hilare_avoid.matching import classify, match_points, match_segments, segment_match_matrix
 from hilare_avoid.obstacles import ObstacleSet
 from hilare_avoid.params import AvoidParams
 
@@ -82,3 +82,34 @@ def test_malformed_inputs_are_refused() -> None:
         match_segments(REAL, np.zeros((2, 3)), EPS_S, EPS_D, EPS_T)
     with pytest.raises(ValueError, match="tolerances must be >= 0"):
         match_segments(REAL, REAL, -EPS_S, EPS_D, EPS_T)
+
+
+def _fig_2_9(real: list[float], virtual: list[float]) -> bool:
+    # the three tests of Fig. 2.9 for one pair, written out as in the module docstring
+    s = np.subtract(real[2:], real[:2])
+    v_start, v_end = np.array(virtual[:2]), np.array(virtual[2:])
+    if float(s @ (v_end - v_start)) < 0.0:
+        v_start, v_end = v_end, v_start
+    s_v = v_end - v_start
+    d1, d2 = v_start - real[:2], v_end - real[2:]
+    len_s, len_v = math.hypot(*s), math.hypot(*s_v)
+    area = 0.5 * abs(s[0] * d1[1] - s[1] * d1[0]) + 0.5 * abs(s_v[0] * d2[1] - s_v[1] * d2[0])
+    gap = math.hypot(*d1) + math.hypot(*d2)
+    return bool(
+        area <= EPS_S * (len_v + len_s)
+        and gap <= len_v + len_s + 2.0 * EPS_D
+        and abs(float(s @ s_v)) >= math.cos(EPS_T) * len_s * len_v
+    )
+
+
+def test_the_match_matrix_is_fig_2_9_pair_by_pair() -> None:
+    rng = np.random.default_rng(18)
+    real = rng.uniform(-2.0, 2.0, (12, 4))
+    # virtual segments near copies of the real ones (either orientation) and random ones
+    near = real[rng.integers(0, 12, 60)] + rng.normal(0.0, 0.06, (60, 4))
+    near[::2] = near[::2][:, [2, 3, 0, 1]]
+    virtual = np.vstack([near, rng.uniform(-2.0, 2.0, (20, 4))])
+    got = segment_match_matrix(real, virtual, EPS_S, EPS_D, EPS_T)
+    expected = [[_fig_2_9(r, v) for v in virtual.tolist()] for r in real.tolist()]
+    np.testing.assert_array_equal(got, expected)
+    assert 20 < got.sum() < got.size - 20          # both outcomes well sampled
