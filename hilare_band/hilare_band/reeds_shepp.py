@@ -132,7 +132,7 @@ def _lp_rm_l(phi: FloatArray, norm: FloatArray, bearing: FloatArray) -> Formula:
 
 def _tau_and_omega(t1: FloatArray, t2: FloatArray, u: FloatArray, v: FloatArray,
                    phi: FloatArray) -> tuple[FloatArray, FloatArray]:
-    tau = np.where(t2 < 0.0, _mod2pi(t1 + PI), _mod2pi(t1))
+    tau = _mod2pi(np.where(t2 < 0.0, t1 + PI, t1))  # = where(., mod2pi(t1 + π), mod2pi(t1))
     return tau, _mod2pi(tau - u + v - phi)
 
 
@@ -468,11 +468,14 @@ def _advance(
     cos_th, sin_th = np.cos(th), np.sin(th)
     nx = np.where(straight, x + radius * s * cos_th, x)
     ny = np.where(straight, y + radius * s * sin_th, y)
-    nx = np.where(left, x + radius * (np.sin(th + s) - sin_th), nx)
-    ny = np.where(left, y - radius * (np.cos(th + s) - cos_th), ny)
-    nx = np.where(right, x - radius * (np.sin(th - s) - sin_th), nx)
-    ny = np.where(right, y + radius * (np.cos(th - s) - cos_th), ny)
-    nth = np.where(left, th + s, np.where(right, th - s, th))
+    # one heading after the arc for both turns: th − s is th + (−s), and x − R·d is
+    # x + (−R)·d, exactly
+    after = th + np.where(right, -s, s)
+    side = np.where(right, -radius, radius)
+    turning = left | right
+    nx = np.where(turning, x + side * (np.sin(after) - sin_th), nx)
+    ny = np.where(turning, y - side * (np.cos(after) - cos_th), ny)
+    nth = np.where(turning, after, th)
     return nx, ny, nth
 
 
@@ -489,6 +492,8 @@ def interpolate(p: ArrayLike, paths: ReedsSheppPaths, fraction: ArrayLike) -> Fl
     for k in range(5):
         seg = paths.segments[:, k]
         step = np.sign(seg) * np.minimum(np.abs(seg), remaining)
+        if not step.any():
+            continue  # no path moves along this piece (the words' unused ends)
         remaining = remaining - np.abs(step)
         x, y, th = _advance(x, y, th, letters[:, k], step, paths.radius)
     out = np.stack([x, y, np.mod(th + PI, TWO_PI) - PI], axis=-1)
