@@ -14,7 +14,10 @@ a warm-up: ``classify`` (real vs virtual matching), ``RtCam.step`` (goal 5 m ahe
 ``classify + RtPtCam.step``. Prints JSON: p50/p99/mean/min/max in ms, obstacle counts, the
 RtPtCam state mix, the garbage collections that ran during the measured steps (count per
 generation and their pauses: a collection inside a timed call shows in its max), machine info.
-Target: p99 ≤ 0.5 ms per step.
+``cpu_timings``: the same run again on ``time.thread_time``, the thread's CPU time: without the
+time other processes of the machine held the core (most of a shared machine's wall p99), still
+with what the hypervisor takes from a virtual CPU. Target: p99 ≤ 0.5 ms per step (wall clock,
+``timings``).
 
     scripts/run.sh python scripts/bench_avoid.py [--steps 3000] [--warmup 300]
 """
@@ -26,12 +29,13 @@ import gc
 import json
 import math
 import time
+from collections.abc import Callable
 
 import numpy as np
 from bench_common import machine_info, summarize
 
 from hilare.models.geometry import Pose2D
-from hilare.models.robot import load_profile
+from hilare.models.robot import RobotProfile, load_profile
 from hilare.models.segmentation import ScanSegmentationParams, segment_scan
 from hilare.models.sensors import LaserModel, SonarRing
 from hilare.models.world import World
@@ -103,35 +107,36 @@ class GcPauses:
         }
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=3000)
-    parser.add_argument("--warmup", type=int, default=300)
-    args = parser.parse_args()
-    rng = np.random.default_rng(1)
-    world = World.from_yaml("lab")
-    profile = load_profile("hilare2")
-    params = AvoidParams()
-    data = inputs(world, rng)
-    classified = [classify(real, virtual, np.empty((0, 2)), params) for _, real, virtual in data]
-
-    rtcam = RtCam(params, profile)
+def fresh_tracker(params: AvoidParams, profile: RobotProfile) -> RtPtCam:
+    """A tracker on a 100 m stream along x at 1 m/s, far longer than the run."""
     tracker = RtPtCam(params, profile)
-    for i in range(2001):   # 100 m along x at 1 m/s, far longer than the run
-        tracker.push(SetPoint(0.05 * i, 0.05 * i, 0.0, 0.0, 1.0, 0.0, i == 2000))
-    full = RtPtCam(params, profile)
     for i in range(2001):
-        full.push(SetPoint(0.05 * i, 0.05 * i, 0.0, 0.0, 1.0, 0.0, i == 2000))
+        tracker.push(SetPoint(0.05 * i, 0.05 * i, 0.0, 0.0, 1.0, 0.0, i == 2000))
+    return tracker
 
+
+def run_cases(
+    data: list[tuple[Pose2D, ObstacleSet, np.ndarray]],
+    params: AvoidParams,
+    profile: RobotProfile,
+    steps: int,
+    warmup: int,
+    clock: Callable[[], float],
+) -> tuple[dict[str, list[float]], dict[str, int], GcPauses]:
+    """The four cases interleaved call by call, timed with ``clock``; also the RtPtCam states
+    and the collections of the measured steps."""
+    classified = [classify(real, virtual, np.empty((0, 2)), params) for _, real, virtual in data]
+    rtcam = RtCam(params, profile)
+    tracker = fresh_tracker(params, profile)
+    full = fresh_tracker(params, profile)
     timings: dict[str, list[float]] = {"classify": [], "rtcam_step": [], "rtptcam_step": [],
                                        "classify_plus_rtptcam_step": []}
     states: dict[str, int] = {}
     now = 0.0
-    clock = time.perf_counter
     collections = GcPauses()
     gc.callbacks.append(collections)
-    for k in range(args.warmup + args.steps):
-        collections.armed = k >= args.warmup
+    for k in range(warmup + steps):
+        collections.armed = k >= warmup
         pose, real, virtual = data[k % len(data)]
         obstacles = classified[k % len(data)]
         now += 0.05
@@ -151,14 +156,10 @@ def main() -> int:
         full.step(track_pose, 0.2, 0.0, both, 0.05, now)
         t4 = clock()
         if tracker.status != "RUNNING":
-            tracker = RtPtCam(params, profile)
-            for i in range(2001):
-                tracker.push(SetPoint(0.05 * i, 0.05 * i, 0.0, 0.0, 1.0, 0.0, i == 2000))
+            tracker = fresh_tracker(params, profile)
         if full.status != "RUNNING":
-            full = RtPtCam(params, profile)
-            for i in range(2001):
-                full.push(SetPoint(0.05 * i, 0.05 * i, 0.0, 0.0, 1.0, 0.0, i == 2000))
-        if k >= args.warmup:
+            full = fresh_tracker(params, profile)
+        if k >= warmup:
             timings["classify"].append(t1 - t0)
             timings["rtcam_step"].append(t2 - t1)
             timings["rtptcam_step"].append(t3 - t2)
@@ -166,6 +167,24 @@ def main() -> int:
             states[out.state] = states.get(out.state, 0) + 1
     collections.armed = False
     gc.callbacks.remove(collections)
+    return timings, states, collections
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--warmup", type=int, default=300)
+    args = parser.parse_args()
+    rng = np.random.default_rng(1)
+    world = World.from_yaml("lab")
+    profile = load_profile("hilare2")
+    params = AvoidParams()
+    data = inputs(world, rng)
+    timings, states, collections = run_cases(data, params, profile, args.steps, args.warmup,
+                                             time.perf_counter)
+    # the same run on the thread's CPU clock: without the time other processes held the core
+    cpu_timings, _, _ = run_cases(data, params, profile, args.steps, args.warmup,
+                                  time.thread_time)
     seg_counts = [d[1].segments.shape[0] for d in data]
     pt_counts = [d[1].points.shape[0] for d in data]
     report = {
@@ -182,6 +201,7 @@ def main() -> int:
         },
         "rtptcam_states": states,
         "timings": {name: summarize(samples) for name, samples in timings.items()},
+        "cpu_timings": {name: summarize(samples) for name, samples in cpu_timings.items()},
         "gc": collections.report(),
         "target_p99_ms": 0.5,
         "machine": machine_info(),
