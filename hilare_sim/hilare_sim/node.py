@@ -15,6 +15,7 @@ driven by the simulator's clock directly (:meth:`SimNode.drive_clock`), which co
 
 from __future__ import annotations
 
+import array
 import math
 import time
 from typing import Any, Optional
@@ -89,6 +90,17 @@ class SimNode(Node):
         self.create_service(UsSetMode, "/sim/set_sonar_mode", self._on_sonar_mode)
         self._driven = TimeSource()
         self._driven.ros_time_is_active = True
+        # Messages refilled at every publication instead of built anew (publish serialises
+        # them at once): building them cost more than sending them.
+        self._clock_msg = ClockMsg()
+        self._odom_msg = Odometry()
+        self._odom_msg.header.frame_id = "odom"
+        self._odom_msg.child_frame_id = "base_link"
+        self._truth_msg = SimTruth()
+        self._truth_msg.header.frame_id = "map"
+        self._scan_msg = self._scan_template()
+        self._range_msg = self._range_template()
+        self._sonar_frames = {s.index: f"sonar_{s.index}" for s in self.profile.sonars}
         self._wall_start = time.monotonic()
         self._sim_offset = 0.0
         self.paused = False
@@ -115,11 +127,15 @@ class SimNode(Node):
         """The simulated time now."""
         return Time(nanoseconds=round(self.sim.time * 1e9))
 
-    def _set_driven_time(self) -> None:
-        self._driven.clock_callback(ClockMsg(clock=seconds_to_time_msg(self.sim.time)))
+    def _set_driven_time(self, stamp: Optional[Any] = None) -> None:
+        self._clock_msg.clock = stamp if stamp is not None else seconds_to_time_msg(
+            self.sim.time)
+        self._driven.clock_callback(self._clock_msg)
 
-    def _publish_clock(self) -> None:
-        self.clock_pub.publish(ClockMsg(clock=seconds_to_time_msg(self.sim.time)))
+    def _publish_clock(self, stamp: Optional[Any] = None) -> None:
+        self._clock_msg.clock = stamp if stamp is not None else seconds_to_time_msg(
+            self.sim.time)
+        self.clock_pub.publish(self._clock_msg)
 
     # ----------------------------------------------------------------- inputs
     def _on_cmd_vel(self, msg: Twist) -> None:
@@ -159,9 +175,9 @@ class SimNode(Node):
         sent = 0
         for _ in range(steps):
             result = self.sim.step()
-            self._set_driven_time()
-            self._publish_clock()
-            stamp = self.sim_time().to_msg()
+            stamp = seconds_to_time_msg(self.sim.time)  # the instant's one time message
+            self._set_driven_time(stamp)
+            self._publish_clock(stamp)
             if result.odom_due:
                 self._publish_odom(stamp)
                 self.outputs_published += 1
@@ -176,10 +192,9 @@ class SimNode(Node):
         self.outputs_published += sent
         return sent
 
-    def _publish_scan(self, stamp: Any) -> None:
+    def _scan_template(self) -> LaserScan:
         spec = self.profile.laser
         msg = LaserScan()
-        msg.header.stamp = stamp
         msg.header.frame_id = spec.frame_id
         angles = spec.angles()
         msg.angle_min = float(angles[0])
@@ -188,34 +203,46 @@ class SimNode(Node):
         msg.scan_time = float(self.sim.settings.laser_period)
         msg.range_min = float(spec.range_min)
         msg.range_max = float(spec.range_max)
-        msg.ranges = self.sim.scan().tolist()
-        self.scan_pub.publish(msg)
+        return msg
 
-    def _publish_sonars(self, stamp: Any) -> int:
-        reading = self.sim.fire_sonars()
+    def _range_template(self) -> Range:
         model = self.profile.sonar_model
-        # one message, refilled for each sensor: publish serialises it at once, and building
-        # 32 rclpy messages per cycle cost more than the ray casting
         msg = Range()
-        msg.header.stamp = stamp
         msg.radiation_type = Range.ULTRASOUND
         msg.field_of_view = float(2.0 * model.cone_half_angle)
         msg.min_range = float(model.range_min)
         msg.max_range = float(model.range_max)
+        return msg
+
+    def _publish_scan(self, stamp: Any) -> None:
+        msg = self._scan_msg
+        msg.header.stamp = stamp
+        # an array of the scan's float32 values, as the field stores them: a list is checked
+        # and converted value by value
+        msg.ranges = array.array("f", np.ascontiguousarray(self.sim.scan(),
+                                                           dtype=np.float32).tobytes())
+        self.scan_pub.publish(msg)
+
+    def _publish_sonars(self, stamp: Any) -> int:
+        reading = self.sim.fire_sonars()
+        # one message, refilled for each sensor: publish serialises it at once, and building
+        # 32 rclpy messages per cycle cost more than the ray casting
+        msg = self._range_msg
+        msg.header.stamp = stamp
+        frames = self._sonar_frames
         sent = 0
-        for pos in np.flatnonzero(reading.fired):
-            msg.header.frame_id = f"sonar_{int(reading.indices[pos])}"
-            msg.range = float(reading.ranges[pos])
+        for index, value in zip(reading.indices[reading.fired].tolist(),
+                                reading.ranges[reading.fired].tolist(), strict=True):
+            msg.header.frame_id = frames.get(index) or f"sonar_{index}"
+            msg.range = value
             self.sonar_pub.publish(msg)
             sent += 1
         return sent
 
     def _publish_odom(self, stamp: Any) -> None:
         pose = self.sim.odometry_pose()
-        msg = Odometry()
+        msg = self._odom_msg
         msg.header.stamp = stamp
-        msg.header.frame_id = "odom"
-        msg.child_frame_id = "base_link"
         msg.pose.pose.position.x = pose.x
         msg.pose.pose.position.y = pose.y
         qz, qw = _yaw_quaternion(pose.theta)
@@ -227,9 +254,8 @@ class SimNode(Node):
 
     def _publish_truth(self, stamp: Any, stale: bool) -> None:
         state = self.sim.state
-        msg = SimTruth()
+        msg = self._truth_msg
         msg.header.stamp = stamp
-        msg.header.frame_id = "map"
         msg.x, msg.y, msg.theta = state.pose.x, state.pose.y, state.pose.theta
         msg.v, msg.w = state.v, state.w
         msg.clearance = float(min(self.sim.clearance(), 1e9))

@@ -226,28 +226,28 @@ class SteppingExecutor(SingleThreadedExecutor):
         for node_plan in plan.per_node:
             node = node_plan.node
             if timers_ready:
-                for tmr, pointer in node_plan.timers:
+                for tmr, pointer, callback, coroutine in node_plan.timers:
                     if pointer not in timers_ready or tmr in busy or (
                             self._plan is not waited and not _still_in(tmr, node_plan)):
                         continue
                     if tmr.handle.is_timer_ready() and tmr.callback_group.can_execute(tmr):
                         if ran >= budget:
                             return ran, fresh
-                        if inspect.iscoroutinefunction(tmr.callback):
+                        if _is_coroutine(tmr.callback, callback, coroutine):
                             run(self._make_handler(tmr, node, self._take_timer))
                         else:
                             self._run_timer(tmr)
                             ran += 1
                             fresh = True
             if subs_ready:
-                for sub, pointer in node_plan.subscriptions:
+                for sub, pointer, callback, coroutine in node_plan.subscriptions:
                     if pointer not in subs_ready or sub in busy or (
                             self._plan is not waited and not _still_in(sub, node_plan)):
                         continue
                     if sub.callback_group.can_execute(sub):
                         if ran >= budget:
                             return ran, fresh
-                        if inspect.iscoroutinefunction(sub.callback):
+                        if _is_coroutine(sub.callback, callback, coroutine):
                             run(self._make_handler(sub, node, self._take_subscription))
                         else:
                             self._run_subscription(sub)
@@ -309,15 +309,18 @@ class SteppingExecutor(SingleThreadedExecutor):
         for node in plan.nodes:
             node_plan = _NodePlan(
                 node=node,
-                timers=[(t, t.handle.pointer) for t in node.timers],
-                subscriptions=[(s, s.handle.pointer) for s in node.subscriptions],
+                timers=[(t, t.handle.pointer, t.callback, inspect.iscoroutinefunction(t.callback))
+                        for t in node.timers],
+                subscriptions=[(s, s.handle.pointer, s.callback,
+                                inspect.iscoroutinefunction(s.callback))
+                               for s in node.subscriptions],
                 guards=list(node.guards),
                 clients=[(c, c.handle.pointer) for c in node.clients],
                 services=[(s, s.handle.pointer) for s in node.services],
                 waitables=[w for w in node.waitables if w.__class__ is not EventHandler])
             plan.per_node.append(node_plan)
-            plan.timers.extend(t for t, _ in node_plan.timers)
-            plan.subscriptions.extend(s for s, _ in node_plan.subscriptions)
+            plan.timers.extend(t[0] for t in node_plan.timers)
+            plan.subscriptions.extend(s[0] for s in node_plan.subscriptions)
             plan.guards.extend(node_plan.guards)
             plan.clients.extend(c for c, _ in node_plan.clients)
             plan.services.extend(s for s, _ in node_plan.services)
@@ -374,8 +377,10 @@ class _NodePlan:
     with the pointer the wait set reports them by)."""
 
     node: Node
-    timers: list[tuple[Any, int]]
-    subscriptions: list[tuple[Any, int]]
+    timers: list[tuple[Any, int, Any, bool]]
+    """With the callback and whether it is a coroutine function (``inspect`` takes
+    microseconds to tell)."""
+    subscriptions: list[tuple[Any, int, Any, bool]]
     guards: list[Any]
     clients: list[tuple[Any, int]]
     services: list[tuple[Any, int]]
@@ -421,6 +426,13 @@ def tighten_timer_slack() -> bool:
         return bool(libc.prctl(PR_SET_TIMERSLACK, TIGHT_TIMER_SLACK_NS, 0, 0, 0) == 0)
     except (OSError, AttributeError):
         return False
+
+
+def _is_coroutine(callback: Any, planned: Any, planned_is_coroutine: bool) -> bool:
+    """Whether ``callback`` is a coroutine function, known from the plan unless it changed."""
+    if callback is planned:
+        return planned_is_coroutine
+    return inspect.iscoroutinefunction(callback)
 
 
 def _still_in(entity: Any, node_plan: _NodePlan) -> bool:

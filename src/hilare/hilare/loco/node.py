@@ -92,6 +92,7 @@ class LocoModule(GenomModule[LocoConfig]):
                                                          qos=STREAM_QOS)
         self.position_poster = self.add_poster("position", RobotPosition)
         self.cmd_pub = self.create_publisher(Twist, "/cmd_vel", QoSProfile(depth=10))
+        self._cmd_msg = Twist()  # refilled: publish serialises it at once
         self.add_task("control", self.config.period, permanent=self._permanent)
         self.add_control_request("set_speed_limits", LocoSetSpeedLimits, self._set_limits)
         self.add_control_request("set_position", LocoSetPosition, self._set_position)
@@ -143,7 +144,7 @@ class LocoModule(GenomModule[LocoConfig]):
             self._publish_cmd()  # hold the base; a running motion's codel publishes its own
 
     def _publish_cmd(self) -> None:
-        twist = Twist()
+        twist = self._cmd_msg
         twist.linear.x = float(self.v_cmd)
         twist.angular.z = float(self.w_cmd)
         self.cmd_pub.publish(twist)

@@ -9,6 +9,7 @@ the poster age. ``/us/monitor`` ends when chosen sensors meet a condition.
 
 from __future__ import annotations
 
+import array
 import math
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -102,9 +103,12 @@ class UsModule(GenomModule[UsConfig]):
 
     # ----------------------------------------------------------------- acquisition
     def _on_range(self, msg: Range) -> None:
-        frame = msg.header.frame_id
-        index = int(frame[6:]) if frame.startswith("sonar_") and frame[6:].isdigit() else 0
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        header = msg.header
+        frame = header.frame_id
+        index = _SENSOR_OF_FRAME.get(frame)
+        if index is None:
+            index = int(frame[6:]) if frame.startswith("sonar_") and frame[6:].isdigit() else 0
+        stamp = header.stamp.sec + header.stamp.nanosec * 1e-9
         if not self.buffer.take(index, msg.range, stamp):
             self.get_logger().warning(
                 f"sonar reading rejected (frame {frame!r}, range {msg.range}); "
@@ -123,14 +127,14 @@ class UsModule(GenomModule[UsConfig]):
         msg = UsEchos()
         msg.header.frame_id = "base_link"
         msg.mode = self.mode
-        msg.ranges = ranges.astype(np.float32).tolist()
+        msg.ranges = _float32_array(ranges)
         msg.valid = valid.tolist()
         msg.fired = fired.tolist()
-        msg.sensor_x = gx.astype(np.float32).tolist()
-        msg.sensor_y = gy.astype(np.float32).tolist()
-        msg.sensor_theta = gt.astype(np.float32).tolist()
-        msg.point_x = (gx + r * np.cos(gt)).astype(np.float32).tolist()
-        msg.point_y = (gy + r * np.sin(gt)).astype(np.float32).tolist()
+        msg.sensor_x = _float32_array(gx)
+        msg.sensor_y = _float32_array(gy)
+        msg.sensor_theta = _float32_array(gt)
+        msg.point_x = _float32_array(gx + r * np.cos(gt))
+        msg.point_y = _float32_array(gy + r * np.sin(gt))
         msg.range_min = float(self.model.range_min)
         msg.range_max = float(self.model.range_max)
         msg.cone_half_angle = float(self.model.cone_half_angle)
@@ -265,6 +269,16 @@ class UsModule(GenomModule[UsConfig]):
             return act.finish()
         act.progress()
         return S.EXEC
+
+
+_SENSOR_OF_FRAME = {f"sonar_{i}": i for i in range(1, SENSOR_COUNT + 1)}
+"""Sensor number of each frame the ring publishes (others are parsed: ``sonar_07`` is 7)."""
+
+
+def _float32_array(values: np.ndarray) -> array.array[float]:
+    """``values`` as a ``float32[]`` field stores them: the message checks and converts a
+    list value by value, an ``array('f')`` not at all."""
+    return array.array("f", np.ascontiguousarray(values, dtype=np.float32).tobytes())
 
 
 def main(args: Optional[list[str]] = None) -> int:
