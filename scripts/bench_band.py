@@ -2,7 +2,9 @@
 """Benchmark the Band core: bubble band updates, Bézier fit + parameterisation, controller steps.
 
 Method. One process, ``time.perf_counter`` per call after a warm-up; p50, p99 and min in
-milliseconds (the machine is a shared VM: judge on the p50, compare ratios within one run).
+milliseconds (the machine is a shared VM: judge on the p50, compare ratios within one run),
+and the p50/p99 of the same calls' thread CPU time (``cpu_*_ms``: without the waits for a
+core when other processes load the machine).
 
 1. **band update**: :meth:`BubbleBand.update` for bands of 20, 50 and 100 bubbles, with the
    Reeds–Shepp metric (R = 0.5 m, Hilare2's footprint radius as obstacle growth) and with the
@@ -61,28 +63,44 @@ MS = 1000.0
 SPACING = 1.2
 
 
-def summarize(samples: Sequence[float]) -> dict[str, Any]:
-    """n, p50, p99, min, mean in milliseconds."""
+def summarize(samples: Sequence[float], cpu: Optional[Sequence[float]] = None
+              ) -> dict[str, Any]:
+    """n, p50, p99, min, mean in milliseconds; with ``cpu`` (the same calls' thread CPU
+    times [s]) also their p50 and p99: on a loaded machine the wall time includes the waits
+    for a core, the CPU time much less so."""
     arr = np.asarray(samples, dtype=float) * MS
-    return {
+    out = {
         "n": int(arr.size),
         "p50_ms": round(float(np.percentile(arr, 50)), 4),
         "p99_ms": round(float(np.percentile(arr, 99)), 4),
         "min_ms": round(float(arr.min()), 4),
         "mean_ms": round(float(arr.mean()), 4),
     }
+    if cpu is not None:
+        cpu_ms = np.asarray(cpu, dtype=float) * MS
+        out["cpu_p50_ms"] = round(float(np.percentile(cpu_ms, 50)), 4)
+        out["cpu_p99_ms"] = round(float(np.percentile(cpu_ms, 99)), 4)
+    return out
 
 
 def timed(call: Callable[[], object], repeats: int, warmup: int = 3) -> list[float]:
     """Durations [s] of ``repeats`` calls after ``warmup`` calls."""
+    return timed_with_cpu(call, repeats, warmup)[0]
+
+
+def timed_with_cpu(call: Callable[[], object], repeats: int, warmup: int = 3
+                   ) -> tuple[list[float], list[float]]:
+    """Wall and thread CPU durations [s] of ``repeats`` calls after ``warmup`` calls."""
     for _ in range(warmup):
         call()
-    out = []
+    wall, cpu = [], []
     for _ in range(repeats):
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         call()
-        out.append(time.perf_counter() - t0)
-    return out
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+    return wall, cpu
 
 
 WIDTH = 2.8
@@ -113,8 +131,8 @@ def bench_band(metric_name: str, metric: BubbleMetric, params: BubbleBandParams,
     for n in sizes:
         obstacles, centres = corridor(n)
         band = BubbleBand(centres, metric, obstacles, params)
-        samples = timed(band.update, repeats)
-        out[str(n)] = {**summarize(samples), "bubbles_after": band.size,
+        samples, cpu = timed_with_cpu(band.update, repeats)
+        out[str(n)] = {**summarize(samples, cpu), "bubbles_after": band.size,
                        "status_after": band.status.value,
                        "segments": len(metric.prepare(obstacles))}
     p50 = {k: v["p50_ms"] for k, v in out.items()}
@@ -150,9 +168,10 @@ def bench_bezier(repeats: int, seed: int = 1) -> dict[str, Any]:
     for approximation in Approximation:
         for law in (TimingLaw.SPLINE3, TimingLaw.POLYNOMIAL):
             options = TimingOptions(law=law)
-            samples = []
+            samples, cpu = [], []
             refused = 0
             for piece, v0 in zip(pieces, speeds, strict=True):
+                c0 = time.thread_time()
                 t0 = time.perf_counter()
                 for curve in approximate_piece(piece, approximation):
                     try:
@@ -163,7 +182,8 @@ def bench_bezier(repeats: int, seed: int = 1) -> dict[str, Any]:
                         refused += 1
                         parameterize(CurveGeometry(curve), 0.0, 0.0, limits, options)
                 samples.append(time.perf_counter() - t0)
-            out[f"{approximation.value}_{law.value}"] = {**summarize(samples),
+                cpu.append(time.thread_time() - c0)
+            out[f"{approximation.value}_{law.value}"] = {**summarize(samples, cpu),
                                                          "refused_start_speed": refused}
     return out
 
@@ -188,7 +208,7 @@ def bench_controller(repeats: int) -> dict[str, Any]:
     def step() -> None:
         ExecutionController(ControllerParams(limits)).step(path, 0.0)
 
-    return summarize(timed(step, repeats))
+    return summarize(*timed_with_cpu(step, repeats))
 
 
 def machine() -> dict[str, Any]:
