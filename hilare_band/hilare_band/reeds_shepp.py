@@ -69,8 +69,12 @@ BoolArray = NDArray[np.bool_]
 
 def _mod2pi(x: FloatArray) -> FloatArray:
     """Angle in [-π, π] (the value of the Reeds–Shepp formulas' mod2pi up to the tie at ±π)."""
-    # rint is what round(decimals=0) runs, without its Python wrapper (18 calls per batch)
-    return x - TWO_PI * np.rint(x / TWO_PI)
+    # rint is what round(decimals=0) runs, without its Python wrapper (15 calls per batch);
+    # x − 2π·rint(x/2π) in one buffer
+    turns = x / TWO_PI
+    np.rint(turns, out=turns)
+    turns *= TWO_PI
+    return np.subtract(x, turns, out=turns)
 
 
 # -- the base formulas of [Reeds 90], for R = 1, each for a whole array -----------------------
