@@ -37,9 +37,9 @@ Targets are judged on the p50; the load average is printed at start and end.
    the number of steps that spun the executor at all (a step that published nothing and made
    no timer due is skipped), and a separate run under cProfile gives the top functions by
    ``tottime``. A diagnostic run with rclpy's stock ``SingleThreadedExecutor`` in place of
-   ``InProcessSim``'s ``SteppingExecutor`` (patched in this process only) shows what taking a
-   subscription's whole queue per handler and leaving the QoS event handlers out of the wait
-   sets buy.
+   ``InProcessSim``'s ``SteppingExecutor`` (patched in this process only) shows what the
+   stepping executor buys: whole passes without a wait set per handler, a subscription's
+   whole queue per handler, the QoS event handlers left out of the wait sets.
 6. **ir-sim**: the same worlds (``empty_room``, ``lab``: open chains as ir-sim ``linestring``,
    solids as ``polygon`` obstacles), a diff-drive robot with the Hilare2 rectangle and a 180°
    ``lidar2d`` of 361 beams at the laser mount, in a child process run by
@@ -121,6 +121,7 @@ CLEAR_RADIUS = 1.2  # [m] no inside clutter this close to the robot
 IRSIM_TIMEOUT_S = 600.0
 MOTION_TIMEOUT_S = 30.0  # [s] simulated, for one Loco move or turn
 MS = 1000.0
+WAIT_SETS = "executor wait sets"
 
 LAB_POSES = ((1.5, 1.0, 0.0), (10.5, 1.0, math.pi), (2.0, 3.5, 0.5), (3.0, 7.0, -0.7),
              (8.0, 3.5, 1.2), (10.5, 6.5, -2.5), (5.0, 1.0, 0.0), (7.5, 6.0, math.pi / 2))
@@ -499,8 +500,11 @@ def inprocess_run(sim_seconds: float, timers: Optional[Timers] = None,
             timers.patch(core, "clearance", "core: truth clearance")
             timers.patch(run.sim, "advance", "SimNode.advance")
             timers.patch(run, "spin_idle", "InProcessSim.spin_idle")
-            timers.patch(run.harness.executor, "wait_for_ready_callbacks",
-                         "executor.wait_for_ready_callbacks")
+            executor = run.harness.executor
+            # the wait sets: SteppingExecutor.wait_once per pass, else one rclpy
+            # wait_for_ready_callbacks per handler
+            timers.patch(executor, "wait_once" if hasattr(executor, "wait_once")
+                         else "wait_for_ready_callbacks", WAIT_SETS)
         echos0, segs0, steps0 = echos.received, laser_segments.received, run.sim.sim.counters.steps
         idle0 = run.idle_steps
         t_sim0 = run.time
@@ -650,17 +654,18 @@ def table_sim(res: JsonDict) -> str:
     calls = t["timer_calls"]
     core_s = sum(v for k, v in tm.items() if k.startswith("core:"))
     advance = tm["SimNode.advance"]
-    waits = tm["executor.wait_for_ready_callbacks"]
+    waits = tm[WAIT_SETS]
     spin = tm["InProcessSim.spin_idle"]
     wall = t["wall_s"]
-    n_wait = calls["executor.wait_for_ready_callbacks"]
+    n_wait = calls[WAIT_SETS]
     split = [
         ("simulator core (step, laser, sonar, clearance)", core_s),
         ("  of which laser scans", tm["core: laser scan"]),
         ("  of which sonar cycles", tm["core: sonar cycle"]),
         ("SimNode.advance minus core (messages, publish, clock)", advance - core_s),
-        (f"executor.wait_for_ready_callbacks ({n_wait} calls, "
-         f"{waits / max(n_wait, 1) * MS:.2f} ms each: a wait-set build, zero timeout)", waits),
+        (f"executor wait sets, SteppingExecutor.wait_once ({n_wait} passes, "
+         f"{waits / max(n_wait, 1) * MS:.3f} ms each: fill, zero-timeout wait, ready entities)",
+         waits),
         ("callbacks of Loco, US, Laser, clients (spin_idle minus waits)", spin - waits),
         ("rest (run_until, sending goals)",
          wall - advance - spin),

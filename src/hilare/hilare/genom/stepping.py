@@ -196,22 +196,8 @@ class SteppingExecutor(SingleThreadedExecutor):
             self._tight_threads.add(threading.get_ident())
             tighten_timer_slack()
         busy = plan.busy_entities()
-        wait_set = self._fill_wait_set(plan, busy)
-        wait_set.wait(0)
-        if self._is_shutdown:
-            raise ShutdownException()
-        if not self._context.ok():
-            raise ExternalShutdownException()
-        get_ready = wait_set.get_ready_entities
-        timers_ready = set(get_ready("timer"))
-        subs_ready = set(get_ready("subscription"))
-        clients_ready = set(get_ready("client"))
-        services_ready = set(get_ready("service"))
-        if plan.guards:
-            guards_ready = set(get_ready("guard_condition"))
-            for gc in plan.guards:
-                if gc not in busy and gc.handle.pointer in guards_ready:
-                    gc._executor_triggered = True
+        wait_set, timers_ready, subs_ready, clients_ready, services_ready = self.wait_once(
+            plan, busy)
 
         waited = self._plan  # still current: no handler has run since the wait
         for node_plan in plan.per_node:
@@ -273,6 +259,26 @@ class SteppingExecutor(SingleThreadedExecutor):
                             return ran, fresh
                         run(self._make_handler(entity, node, take))
         return ran, fresh
+
+    def wait_once(self, plan: _PassPlan, busy: frozenset[Any]
+                  ) -> tuple[Any, set[int], set[int], set[int], set[int]]:
+        """Fill the wait set, wait with a zero timeout, mark the ready guard conditions;
+        the wait set and the pointers of the ready timers, subscriptions, clients and
+        services. The part of a pass that is not the handlers (timed by the benchmarks)."""
+        wait_set = self._fill_wait_set(plan, busy)
+        wait_set.wait(0)
+        if self._is_shutdown:
+            raise ShutdownException()
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        get_ready = wait_set.get_ready_entities
+        if plan.guards:
+            guards_ready = set(get_ready("guard_condition"))
+            for gc in plan.guards:
+                if gc not in busy and gc.handle.pointer in guards_ready:
+                    gc._executor_triggered = True
+        return (wait_set, set(get_ready("timer")), set(get_ready("subscription")),
+                set(get_ready("client")), set(get_ready("service")))
 
     def _run_timer(self, tmr: Timer) -> None:
         """What rclpy's timer handler does, without its Task: the callback is not a
