@@ -259,23 +259,17 @@ def point_body_contacts(
     front: float, back: float, half_width: float, points: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """:func:`point_body_distances` plus the closest body point of each (m, 2)."""
-    px, py = points[:, 0], points[:, 1]
-    closest = np.empty_like(points)   # (np.column_stack costs more than the arithmetic)
-    cx, cy = closest[:, 0], closest[:, 1]
-    np.minimum(np.maximum(px, -back), front, out=cx)
-    np.minimum(np.maximum(py, -half_width), half_width, out=cy)
-    dx, dy = cx - px, cy - py
+    # both coordinates at once (the same operations per element, half the numpy calls)
+    closest = np.minimum(np.maximum(points, (-back, -half_width)), (front, half_width))
+    delta = closest - points
+    dx, dy = delta[:, 0], delta[:, 1]
     d = np.hypot(dx, dy)
-    normal = np.empty_like(points)
     inside = d <= 0.0
     if inside.any():
-        safe = np.where(inside, 1.0, d)
-        np.divide(dx, safe, out=normal[:, 0])
-        np.divide(dy, safe, out=normal[:, 1])
+        normal = delta / np.where(inside, 1.0, d)[:, None]
         normal[inside] = _escape_normals(front, back, half_width, points[inside])
     else:
-        np.divide(dx, d, out=normal[:, 0])
-        np.divide(dy, d, out=normal[:, 1])
+        normal = delta / d[:, None]
     return d, normal, closest
 
 
