@@ -189,14 +189,60 @@ def test_build_posts_the_bubbles_and_a_stale_laser_stops_the_run() -> None:
         run = client.send("run", BandRun)  # the band just built
         runtime.run_until(lambda: truth.value is not None and truth.value.v > 0.1, 30.0,
                           "the robot under way")
+        samples: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=samples.append,
+                     qos=STREAM_QOS)
         runtime.run.harness.remove(runtime.modules["laser"])  # /laser/segments ages
+        removed = runtime.time
         runtime.run_until(run.final, 10.0, "the final reply")
         reply = run.final.result()
         assert reply.report.name == "STALE_POSTER"
         assert "/laser/segments" in reply.report.message
+        # braking began within 0.5 s (sensor_brake_age 0.3 s + a scan and a period): 0.1 s
+        # later the speed is down by more than a tenth of a second's worth of a_max (0.3)
+        stamp = [t.header.stamp.sec + 1e-9 * t.header.stamp.nanosec for t in samples]
+        at_removal = next(abs(t.v) for t, ts in zip(samples, stamp) if ts >= removed)
+        later = next(abs(t.v) for t, ts in zip(samples, stamp) if ts >= removed + 0.6)
+        assert later < at_removal - 0.02, (at_removal, later)
         runtime.run_for(2.0)
         assert truth.value is not None and abs(truth.value.v) < 0.01
         assert truth.value.collisions == 0
+    finally:
+        runtime.close()
+
+
+@pytest.mark.timeout(120)
+def test_a_short_laser_gap_brakes_the_robot_and_the_run_goes_on_from_rest() -> None:
+    """The scans stop for 0.7 s (Laser alive, re-expressing its last scan): Band brakes once
+    the measures are sensor_brake_age old, waits, and with the scans back starts the
+    execution again from rest where the robot is, to the goal."""
+    runtime = _runtime(["loco", "us", "laser", "band"])
+    try:
+        client = ModuleClient(runtime.executive, "band")
+        samples: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=samples.append,
+                     qos=STREAM_QOS)
+        client.action_client("run", BandRun)
+        runtime.wait_wall(client.servers_ready, 10.0, "the band servers")
+        runtime.run_for(0.5)
+        run = client.send("run", BandRun, path=_path([(2.0, 3.0), (7.0, 3.0)]))
+        runtime.run_until(lambda: bool(samples) and samples[-1].v > 0.2, 30.0,
+                          "the robot at speed")
+        sim = runtime.run.sim
+        publish_scan = sim._publish_scan
+        sim._publish_scan = lambda stamp: None
+        dropped = runtime.time
+        runtime.run_for(0.7)
+        sim._publish_scan = publish_scan
+        runtime.run_until(run.final, 60.0, "the final reply")
+        reply = run.final.result()
+        assert reply.report.name == "OK", reply.report
+        stamp = [t.header.stamp.sec + 1e-9 * t.header.stamp.nanosec for t in samples]
+        gap = [abs(t.v) for t, ts in zip(samples, stamp) if dropped <= ts <= dropped + 0.75]
+        assert min(gap) < gap[0] - 0.3 * 0.15, gap  # braked for over 0.15 s at a_max
+        assert runtime.modules["band"].sensor_waits == 1
+        assert math.dist((samples[-1].x, samples[-1].y), (7.0, 3.0)) < 0.15
+        assert samples[-1].collisions == 0
     finally:
         runtime.close()
 

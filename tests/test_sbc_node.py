@@ -339,15 +339,63 @@ def test_a_sensor_going_stale_stops_the_robot_with_stale_poster() -> None:
         plan = client.send("plan", SbcPlan, actions=[FOLLOW])
         runtime.run_until(lambda: truth.value is not None and truth.value.v > 0.2, 30.0,
                           "the wall follow at speed")
+        samples: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=samples.append,
+                     qos=STREAM_QOS)
         runtime.run.harness.remove(runtime.modules["laser"])  # /laser/segments ages
+        removed = runtime.time
         runtime.run_until(plan.final, 10.0, "the final reply")
         reply = plan.final.result()
         assert reply.report.name == "STALE_POSTER"
         assert "/laser/segments" in reply.report.message
+        # braking began within 0.5 s (sensor_brake_age 0.3 s + a scan and a period): 0.1 s
+        # later the speed is down by more than a tenth of a second's worth of a_max (0.3)
+        speed = [abs(t.v) for t in samples if _stamp(t) >= removed]
+        at_removal, later = speed[0], [abs(t.v) for t in samples
+                                       if _stamp(t) >= removed + 0.6][0]
+        assert later < at_removal - 0.02, (at_removal, later)
         assert [a.report.name for a in reply.result.actions] == ["STALE_POSTER"]
         runtime.run_for(1.0)
         assert truth.value is not None and abs(truth.value.v) < 0.01
         assert truth.value.collisions == 0
+    finally:
+        runtime.close()
+
+
+def _stamp(msg: Any) -> float:
+    return float(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+
+
+@pytest.mark.timeout(120)
+def test_a_short_laser_gap_brakes_the_robot_and_the_wall_follow_carries_on() -> None:
+    """The scans stop for 0.7 s (Laser alive, re-expressing its last scan): SBC brakes once
+    the measures are sensor_brake_age old and, the scans back before sensor_timeout, the
+    follow goes on to its vertex."""
+    runtime = _runtime(["loco", "us", "laser", "sbc"], (0.0, 0.64, 0.0))
+    try:
+        client = ModuleClient(runtime.executive, "sbc")
+        samples: list[SimTruth] = []
+        PosterReader(runtime.executive, "/sim/truth", SimTruth, on_update=samples.append,
+                     qos=STREAM_QOS)
+        client.action_client("plan", SbcPlan)
+        runtime.wait_wall(client.servers_ready, 10.0, "the sbc servers")
+        runtime.run_for(0.2)
+        plan = client.send("plan", SbcPlan, actions=[FOLLOW])
+        runtime.run_until(lambda: bool(samples) and samples[-1].v > 0.2, 30.0,
+                          "the wall follow at speed")
+        sim = runtime.run.sim
+        publish_scan = sim._publish_scan
+        sim._publish_scan = lambda stamp: None
+        dropped = runtime.time
+        runtime.run_for(0.7)
+        sim._publish_scan = publish_scan
+        runtime.run_until(plan.final, 60.0, "the final reply")
+        reply = plan.final.result()
+        assert reply.report.name == "OK", reply.report
+        gap = [abs(t.v) for t in samples if dropped <= _stamp(t) <= dropped + 0.75]
+        assert min(gap) < gap[0] - 0.3 * 0.15, gap  # braked for over 0.15 s at a_max
+        assert runtime.modules["sbc"].sensor_waits == 1
+        assert samples[-1].collisions == 0
     finally:
         runtime.close()
 

@@ -20,7 +20,8 @@
     goal_tolerance: 0.1          # [m]
     max_start_offset: 0.5        # [m]
     position_timeout: 0.2        # [s]
-    sensor_timeout: 0.5          # [s] segments of older measures stop the run
+    sensor_brake_age: 0.3        # [s] segments of older measures: brake and wait
+    sensor_timeout: 1.0          # [s] segments of older measures end the run with STALE_POSTER
     use_laser: true
     use_us: true
     use_us_vir: false            # known map through US_VIR's virtual echoes (needs us_vir)

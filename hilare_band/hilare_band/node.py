@@ -9,7 +9,9 @@ measured pose and written on ``/band/ref``, which Loco tracks (:class:`LocoDrive
 ``/band/state`` (bubbles: centres and radii) and ``/band/path`` (the band's curve).
 
 The algorithms live in the ROS-free modules of this package; this file only wires topics.
-A stale position or sensor poster stops the robot and ends the motion with ``STALE_POSTER``;
+A stale position poster, or sensor measures older than ``sensor_timeout``, stop the robot and
+end the motion with ``STALE_POSTER`` (older than ``sensor_brake_age``, the robot brakes and the
+run waits for fresh ones);
 bad input gets ``INVALID_PARAMETER`` (or ``NO_FEASIBLE_BAND``) and never moves the robot.
 """
 
@@ -116,8 +118,10 @@ class BandConfig(ModuleConfig):
                                     "[m]", min=0.01, max=5.0)
     position_timeout: float = param(0.2, "older /loco/position stops the robot [s]", min=0.01,
                                     max=5.0)
-    sensor_timeout: float = param(0.5, "segments of older measures stop the robot [s]",
-                                  min=0.05, max=5.0)
+    sensor_brake_age: float = param(0.3, "segments of older measures make the robot brake "
+                                    "while the run waits for fresh ones [s]", min=0.05, max=5.0)
+    sensor_timeout: float = param(1.0, "segments of older measures end the run with "
+                                  "STALE_POSTER [s]", min=0.05, max=10.0)
     use_laser: bool = param(True, "deform against what /laser/segments shows")
     use_us: bool = param(True, "deform against what /us/segments shows")
     use_us_vir: bool = param(False, "deform against the known map too, through US_VIR's "
@@ -228,6 +232,7 @@ class BandModule(GenomModule[BandConfig]):
         self.gains = parse_gains(self.config.tracking_gains)
         self.band: Optional[BubbleBand] = None
         self.rejected_measures = 0
+        self.sensor_waits = 0  # runs that braked to wait for late sensor measures
         self.position: PosterReader[RobotPosition] = self.add_reader(
             "/loco/position", RobotPosition, on_update=self._recent_positions_append)
         self.recent_positions: deque[RobotPosition] = deque(maxlen=POSITIONS_KEPT)
@@ -269,6 +274,8 @@ class BandModule(GenomModule[BandConfig]):
     def check_config(self, config: BandConfig) -> Optional[str]:
         if config.metric not in ("reeds_shepp", "diff_drive"):
             return f"metric must be reeds_shepp or diff_drive, got {config.metric!r}"
+        if config.sensor_timeout < config.sensor_brake_age:
+            return "sensor_timeout must be >= sensor_brake_age"
         try:
             parse_gains(config.tracking_gains)
             self._band_params(config)
@@ -363,12 +370,14 @@ class BandModule(GenomModule[BandConfig]):
             return ObstacleSet.empty()
         return sets[0].merged(*sets[1:]) if len(sets) > 1 else sets[0]
 
-    def _stale_sensor(self, now: float) -> Optional[str]:
+    def _stale_sensor(self, now: float, max_age: Optional[float] = None) -> Optional[str]:
+        """Why the sensors' measures are older than ``max_age`` (``sensor_timeout``), or None."""
+        limit = self.config.sensor_timeout if max_age is None else max_age
         for name, reader in self.sensors.items():
             if not getattr(self.config, f"use_{name}"):
                 continue
             age = reader.measures_age(now)
-            if age > self.config.sensor_timeout:
+            if age > limit:
                 what = "never received" if math.isinf(age) else f"measured {age:.2f} s ago"
                 return f"{reader.topic} {what} (max {self.config.sensor_timeout} s)"
         return None
@@ -514,6 +523,12 @@ class BandModule(GenomModule[BandConfig]):
                 f"{stale}: robot stopped"))
         pose = Pose2D(robot.x, robot.y, robot.theta)
         self._account(act, pose)
+        if self._stale_sensor(act.now, self.config.sensor_brake_age) is not None:
+            return self._wait_for_sensors(act, band)
+        if getattr(act.data, "late_since", None) is not None:
+            if abs(robot.v) >= 1e-2 or abs(robot.w) >= 1e-2:
+                return self._wait_for_sensors(act, band)  # the fresh plan starts from rest
+            self._restart_from(act, band, pose)
         if self._obstacles_changed and act.now >= self._next_obstacles - 1e-9:
             band.set_obstacles(self.perceived())
             self._obstacles_changed = False
@@ -550,6 +565,31 @@ class BandModule(GenomModule[BandConfig]):
             return self._end(act, BandReports.BLOCKED.with_message(
                 f"execution ended {distance:.2f} m from the goal"))
         return self._progress(act, band, S.EXEC)
+
+    def _wait_for_sensors(self, act: Activity, band: BubbleBand) -> ActivityState:
+        """Late measures: brake at Loco's limits; the band and its execution wait."""
+        if getattr(act.data, "late_since", None) is None:
+            act.data.late_since = act.now
+            self.sensor_waits += 1
+            self.get_logger().warning(
+                f"sensor measures older than {self.config.sensor_brake_age} s: braking until "
+                f"fresh ones come (the run ends at {self.config.sensor_timeout} s)")
+        self.driver.command(0.0, 0.0)
+        loco_failed = self.driver.drive(act)
+        if loco_failed is not None:
+            return self._end(act, loco_failed)
+        return self._progress(act, band, S.EXEC)
+
+    @staticmethod
+    def _restart_from(act: Activity, band: BubbleBand, pose: Pose2D) -> None:
+        """After a wait at rest: the execution starts again from rest where the robot is
+        (the committed curves were timed for a robot that did not stop)."""
+        act.data.late_since = None
+        command: CommandStage = act.data.command
+        command.pose = np.array([pose.x, pose.y, pose.theta])
+        band.set_start(command.pose)
+        act.data.controller.restart(command.s_c)
+        command.restart()
 
     def _control(self, act: Activity, band: BubbleBand, controller: ExecutionController,
                  command: CommandStage) -> None:

@@ -7,7 +7,8 @@
     period: 0.05              # [s], that of the US poster ([K] p. 143)
     profile: hilare2          # robot profile (footprint, limits, control point l_c)
     position_timeout: 0.2     # [s] older /loco/position stops the robot (STALE_POSTER)
-    sensor_timeout: 0.5       # [s] older measures on /us/echos, /us/segments, /laser/segments stop it
+    sensor_brake_age: 0.3     # [s] older measures on /us/echos, /us/segments, /laser/segments: brake and wait
+    sensor_timeout: 1.0       # [s] older measures end the action with STALE_POSTER
     use_laser: true
     use_us: true
     reference_max_age: 0.3    # [s] Loco stops when /sbc/ref is older

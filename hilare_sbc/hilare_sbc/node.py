@@ -21,8 +21,10 @@ Requests (ARCHITECTURE §4):
 
 Every motion request interrupts the others (the newest wins); an interrupted or abandoned
 action first brakes by damping (§3.3.1, "only damping is left"), then Loco is told to stop.
-A stale (or malformed) position or sensor poster stops the robot at once: the action ends
-with ``STALE_POSTER``.
+A stale (or malformed) position poster stops the robot at once: the action ends with
+``STALE_POSTER``. Sensor measures older than ``sensor_brake_age`` make SBC brake the robot
+while the action waits for fresh ones; older than ``sensor_timeout``, the action ends with
+``STALE_POSTER``.
 
 This file only wires ROS to the core; the conversions between messages and core types are
 the functions at its top.
@@ -145,8 +147,11 @@ class SbcConfig(ModuleConfig):
     profile: str = param("hilare2", "robot profile (name or YAML path)", read_only=True)
     position_timeout: float = param(0.2, "older /loco/position stops the robot [s]",
                                     min=0.01, max=5.0)
-    sensor_timeout: float = param(0.5, "older measures on /us/* or /laser/segments stop it [s]",
-                                  min=0.05, max=5.0)
+    sensor_brake_age: float = param(0.3, "older measures on /us/* or /laser/segments make the "
+                                    "robot brake while the action waits for fresh ones [s]",
+                                    min=0.05, max=5.0)
+    sensor_timeout: float = param(1.0, "older measures on /us/* or /laser/segments end the "
+                                  "action with STALE_POSTER [s]", min=0.05, max=10.0)
     use_laser: bool = param(True, "read /laser/segments (stale: STALE_POSTER)")
     use_us: bool = param(True, "read /us/echos and /us/segments (stale: STALE_POSTER)")
     reference_max_age: float = param(0.3, "Loco stops when /sbc/ref is older [s]",
@@ -420,12 +425,19 @@ class SbcModule(GenomModule[SbcConfig]):
     reports = SbcReports
     config_type = SbcConfig
 
+    def check_config(self, config: SbcConfig) -> Optional[str]:
+        if config.sensor_timeout < config.sensor_brake_age:
+            return "sensor_timeout must be >= sensor_brake_age"
+        return None
+
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__("sbc", **node_kwargs)
         self.robot = RobotModel.from_profile(load_profile(self.config.profile))
         self.tunables = self._declare_tunables()
         self.add_on_set_parameters_callback(self._on_set_tunables)
         self.rejected_measures = 0
+        self.sensor_waits = 0  # actions that braked to wait for late sensor measures
+        self.sensors_late = False  # set by observe()
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
         self.echos: PosterReader[UsEchos] = self.add_reader("/us/echos", UsEchos)
@@ -494,7 +506,9 @@ class SbcModule(GenomModule[SbcConfig]):
                                   throttle_duration_sec=5.0)
 
     def observe(self, now: float) -> tuple[Optional[Observation], Optional[Report]]:
-        """What an action step reads now, or the STALE_POSTER report that stops the robot."""
+        """What an action step reads now, or the STALE_POSTER report that stops the robot
+        (``sensors_late`` then tells whether it is the sensors' measures, older than
+        ``sensor_brake_age`` but not ``sensor_timeout``: brake and wait)."""
         cfg = self.config
         robot = self.position.fresh(cfg.position_timeout, now)
         if robot is None:
@@ -511,9 +525,11 @@ class SbcModule(GenomModule[SbcConfig]):
         if cfg.use_laser:
             readers.append(("laser", self.laser_segments))
         seen: dict[str, Any] = {}
+        self.sensors_late = False
         for key, reader in readers:
-            msg = reader.fresh_measures(cfg.sensor_timeout, now)
+            msg = reader.fresh_measures(cfg.sensor_brake_age, now)
             if msg is None:
+                self.sensors_late = reader.measures_age(now) <= cfg.sensor_timeout
                 return None, self._stale(reader, cfg.sensor_timeout, now)
             try:
                 if key == "sonar":
@@ -604,7 +620,10 @@ class SbcModule(GenomModule[SbcConfig]):
         if observation is None:
             observation, failure = self.observe(act.now)
         if observation is None:
+            if self.sensors_late:
+                return self._wait_for_sensors(act)
             return self._cut_short(act, failure or ReportCatalog.STALE_POSTER)
+        act.data.late_since = None
         loco_failed = self._drive(act)
         if loco_failed is not None:
             return self._cut_short(act, loco_failed)
@@ -653,6 +672,20 @@ class SbcModule(GenomModule[SbcConfig]):
                 f"abandoned{where}; the robot stopped by damping ({summary})")
         report = action_report(last)
         return report.with_message(f"{report.message}; plan suspended ({summary})")
+
+    def _wait_for_sensors(self, act: Activity) -> ActivityState:
+        """Late measures: brake at Loco's limits, keep the action where it is."""
+        if getattr(act.data, "late_since", None) is None:
+            act.data.late_since = act.now
+            self.sensor_waits += 1
+            self.get_logger().warning(
+                f"sensor measures older than {self.config.sensor_brake_age} s: braking until "
+                f"fresh ones come (the action ends at {self.config.sensor_timeout} s)")
+        self._send_ref(0.0, 0.0)
+        loco_failed = self._drive(act)
+        if loco_failed is not None:
+            return self._cut_short(act, loco_failed)
+        return S.EXEC
 
     def _cut_short(self, act: Activity, report: Report) -> ActivityState:
         """A stale poster or Loco's failure: stop the robot now, reply ``report``."""
