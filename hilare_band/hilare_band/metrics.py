@@ -41,7 +41,7 @@ from hilare_band.obstacles import (
     PolygonShape,
     RobotShape,
     point_clearance,
-    point_segment_distances,
+    point_segment_distances_xy,
 )
 from hilare_band.pieces import PathPiece, PieceKind, merge_pieces
 
@@ -514,13 +514,16 @@ class ReedsSheppMetric:
         grad = np.zeros((n, 3))
         witness = np.full((n, 2), np.nan)
         if len(prepared) > 0:
-            euclid, closest = point_segment_distances(cfg[:, :2], prepared.starts, prepared.ends)
+            starts, ends = prepared.starts, prepared.ends
+            euclid, closest_x, closest_y = point_segment_distances_xy(
+                cfg[:, 0, None], cfg[:, 1, None], starts[:, 0], starts[:, 1], ends[:, 0],
+                ends[:, 1])
             # upper bound: d_cp at the Euclidean closest points of the few nearest segments
             rows_n = np.arange(n)[:, None]
-            pts = closest[rows_n, _nearest_columns(euclid, NEAREST_FOR_BOUND)]
+            nearest = _nearest_columns(euclid, NEAREST_FOR_BOUND)
             cos_t, sin_t = np.cos(cfg[:, 2])[:, None], np.sin(cfg[:, 2])[:, None]
-            dx = pts[..., 0] - cfg[:, 0:1]
-            dy = pts[..., 1] - cfg[:, 1:2]
+            dx = closest_x[rows_n, nearest] - cfg[:, 0:1]
+            dy = closest_y[rows_n, nearest] - cfg[:, 1:2]
             upper = reeds_shepp.point_distance_length(
                 cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy, r
             ).min(axis=1)

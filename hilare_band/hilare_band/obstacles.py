@@ -217,6 +217,11 @@ def _point_segment_distances_xy(
     return np.sqrt(dx * dx + dy * dy), cx, cy
 
 
+point_segment_distances_xy = _point_segment_distances_xy
+"""Distances and closest points (x, y) from points to segments, each coordinate in its own
+broadcast array (for callers that keep x and y apart; no stacking)."""
+
+
 def point_segment_distances(
     points: FloatArray, starts: FloatArray, ends: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
@@ -565,6 +570,7 @@ __all__ = [
     "obstacles_from_points_and_segments",
     "point_clearance",
     "point_segment_distances",
+    "point_segment_distances_xy",
     "segments_intersect",
     "shape_for_profile",
 ]

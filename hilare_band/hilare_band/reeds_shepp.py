@@ -767,10 +767,15 @@ def segment_candidates(a: FloatArray, b: FloatArray, radius: float) -> FloatArra
     kept in separate arrays (each entry gets the arithmetic of a per-case loop, so the same
     rounding).
     """
+    return _segment_candidates_xy(a[:, 0], a[:, 1], b[:, 0], b[:, 1], radius)
+
+
+def _segment_candidates_xy(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray,
+                           radius: float) -> FloatArray:
+    """:func:`segment_candidates` with the ends' coordinates in separate (K,) arrays."""
     r = radius
-    k = a.shape[0]
-    ax, ay = a[:, 0], a[:, 1]
-    ex, ey = b[:, 0] - ax, b[:, 1] - ay
+    k = ax.shape[0]
+    ex, ey = bx - ax, by - ay
     ee = ex * ex + ey * ey
     nonzero = ee > 1e-24
     safe_ee = np.where(nonzero, ee, 1.0)
@@ -869,23 +874,23 @@ def segment_distance_detailed(
     c = np.broadcast_to(c, (k, 3))
     s = np.broadcast_to(s, (k, 2))
     t = np.broadcast_to(t, (k, 2))
-    cos_t, sin_t = np.cos(c[:, 2])[:, None], np.sin(c[:, 2])[:, None]
-
-    def to_robot(pts: FloatArray) -> FloatArray:
-        dx = pts[:, 0:1] - c[:, 0:1]
-        dy = pts[:, 1:2] - c[:, 1:2]
-        return np.concatenate([cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy], axis=-1)
-
-    a = to_robot(s)
-    b = to_robot(t)
-    lam = segment_candidates(a, b, radius)  # (K, C)
+    cos_t, sin_t = np.cos(c[:, 2]), np.sin(c[:, 2])
+    minus_sin = -sin_t
+    cx, cy = c[:, 0], c[:, 1]
+    # the ends in the robot frame, x and y apart
+    dx, dy = s[:, 0] - cx, s[:, 1] - cy
+    ax, ay = cos_t * dx + sin_t * dy, minus_sin * dx + cos_t * dy
+    dx, dy = t[:, 0] - cx, t[:, 1] - cy
+    bx, by = cos_t * dx + sin_t * dy, minus_sin * dx + cos_t * dy
+    lam = _segment_candidates_xy(ax, ay, bx, by, radius)  # (K, C)
     exists = ~np.isnan(lam)
     lam_safe = np.where(exists, lam, 0.0)
     # d_cp only at the candidates that exist (most do not: off the segment)
     rows_c, cols_c = np.nonzero(exists)
     lam_c = lam[rows_c, cols_c]
-    px = a[rows_c, 0] + lam_c * (b[rows_c, 0] - a[rows_c, 0])
-    py = a[rows_c, 1] + lam_c * (b[rows_c, 1] - a[rows_c, 1])
+    ax_c, ay_c = ax[rows_c], ay[rows_c]
+    px = ax_c + lam_c * (bx[rows_c] - ax_c)
+    py = ay_c + lam_c * (by[rows_c] - ay_c)
     lengths = np.full(lam.shape, np.inf)
     lengths[rows_c, cols_c] = point_distance_length(px, py, radius)
     best = np.argmin(lengths, axis=1)

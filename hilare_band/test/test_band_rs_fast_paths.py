@@ -21,8 +21,14 @@ from hilare.models.robot import load_profile
 from hilare_band import metrics
 from hilare_band import reeds_shepp as rs
 from hilare_band.bubble_band import BubbleBand, BubbleBandParams
-from hilare_band.metrics import DiffDriveMetric, MetricPaths, ReedsSheppMetric
-from hilare_band.obstacles import ObstacleSet, PolygonShape
+from hilare_band.metrics import NEAREST_FOR_BOUND, DiffDriveMetric, MetricPaths, ReedsSheppMetric
+from hilare_band.obstacles import (
+    Clearance,
+    ObstacleSet,
+    PolygonShape,
+    point_clearance,
+    point_segment_distances,
+)
 
 RADII = (0.5, 1.0, 2.3)
 
@@ -339,6 +345,61 @@ def _ref_interpolate(p: FloatArray, paths: rs.ReedsSheppPaths, fraction: FloatAr
         remaining = remaining - np.abs(step)
         x, y, th = advance(x, y, th, letters[:, k], step, paths.radius)
     return np.stack([x, y, np.mod(th + math.pi, 2.0 * math.pi) - math.pi], axis=-1)
+
+
+def _ref_free_radius(metric: ReedsSheppMetric, configs: FloatArray, prepared: ObstacleSet
+                     ) -> Clearance:
+    """ReedsSheppMetric.free_radius before the repeated argmins and the x/y distances
+    (verbatim from dfe9a6e)."""
+    cfg = np.atleast_2d(np.asarray(configs, dtype=np.float64))
+    n = cfg.shape[0]
+    r = metric.turning_radius
+    radius = np.full(n, metric.max_radius)
+    grad = np.zeros((n, 3))
+    witness = np.full((n, 2), np.nan)
+    if len(prepared) > 0:
+        euclid, closest = point_segment_distances(cfg[:, :2], prepared.starts, prepared.ends)
+        # upper bound: d_cp at the Euclidean closest points of the few nearest segments
+        m = euclid.shape[1]
+        near = min(NEAREST_FOR_BOUND, m)
+        idx = np.argpartition(euclid, near - 1, axis=1)[:, :near] if near < m else \
+            np.broadcast_to(np.arange(m), (n, m))
+        rows_n = np.arange(n)[:, None]
+        pts = closest[rows_n, idx]
+        cos_t, sin_t = np.cos(cfg[:, 2])[:, None], np.sin(cfg[:, 2])[:, None]
+        dx = pts[..., 0] - cfg[:, 0:1]
+        dy = pts[..., 1] - cfg[:, 1:2]
+        upper = rs.point_distance_length(
+            cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy, r
+        ).min(axis=1)
+        bound = np.minimum(upper, metric.max_radius)
+        rows, cols = np.nonzero(euclid <= bound[:, None] + 1e-12)
+        if rows.size:
+            lengths, points, kinks = rs.segment_distance_detailed(
+                cfg[rows], prepared.starts[cols], prepared.ends[cols], r
+            )
+            order = np.lexsort((lengths, rows))
+            first = np.ones(order.size, dtype=bool)
+            first[1:] = rows[order][1:] != rows[order][:-1]
+            pick = order[first]
+            better = lengths[pick] < radius[rows[pick]]
+            pick = pick[better]
+            who = rows[pick]
+            radius[who] = lengths[pick]
+            witness[who] = points[pick]
+            if who.size:
+                grad[who] = rs.segment_gradient(
+                    cfg[who], prepared.starts[cols[pick]], prepared.ends[cols[pick]],
+                    witness[who], kinks[pick], r,
+                )
+    inside = prepared.inside_solid(cfg[:, :2]) if prepared.solids else np.zeros(n, bool)
+    colliding = inside | (radius <= 0.0)
+    if np.any(inside):
+        # inside a grown obstacle: leave it along the nearest edge (Euclidean way out)
+        out = point_clearance(cfg[inside, :2], prepared)
+        grad[inside] = out.gradient
+    radius = np.where(colliding, 0.0, radius)
+    return Clearance(radius, grad, colliding, witness)
 
 
 # -- inputs -------------------------------------------------------------------------------------
@@ -746,3 +807,25 @@ def test_the_band_takes_its_adjacent_distances_from_the_last_safety_check(
     band.set_start(band.centres[0] + np.array([0.01, 0.0, 0.0]))
     band.update()
     assert known_sizes[-1] == 0
+
+
+def test_free_radius_equals_the_reference_code() -> None:
+    """d_cs of configurations among random obstacles (segments and polygons whose edges meet,
+    configurations inside some), gradients, collision flags and witnesses: as computed
+    before the repeated argmins and the x/y Euclidean distances; also with fewer segments
+    than the bound takes and with none."""
+    rng = np.random.default_rng(33)
+    metric = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5)
+    polygons = [box(x, y, x + w, y + h) for x, y, w, h in
+                rng.uniform([0.0, 0.0, 0.1, 0.1], [10.0, 10.0, 1.0, 1.0], (12, 4))]
+    starts = rng.uniform(0.0, 10.0, (30, 2))
+    obstacles = ObstacleSet.from_polygons(polygons).merged(
+        ObstacleSet.from_segments(starts, starts + rng.uniform(-1.5, 1.5, (30, 2))))
+    configs = _configs(rng, 400, span=6.0) + np.array([5.0, 5.0, 0.0])
+    for prepared in (metric.prepare(obstacles),
+                     ObstacleSet.from_segments(starts[:3], starts[:3] + 1.0),
+                     ObstacleSet.from_segments(np.zeros((0, 2)), np.zeros((0, 2)))):
+        got, want = metric.free_radius(configs, prepared), _ref_free_radius(metric, configs,
+                                                                              prepared)
+        for name in ("distance", "gradient", "colliding", "witness"):
+            assert np.array_equal(getattr(got, name), getattr(want, name), equal_nan=True)
