@@ -21,6 +21,7 @@ import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from operator import attrgetter
 from typing import Any, Optional
 
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -333,48 +334,79 @@ class SteppingExecutor(SingleThreadedExecutor):
             plan.waitables.extend((w, w.get_num_entities()) for w in node_plan.waitables)
         plan.entities = [*plan.timers, *plan.subscriptions, *plan.guards, *plan.clients,
                          *plan.services, *(w for w, _ in plan.waitables)]
-        plan.groups = list({id(e.callback_group): e.callback_group
-                            for e in plan.entities}.values())
+        groups = list({id(e.callback_group): e.callback_group
+                       for e in plan.entities}.values())
+        plan.exclusive_groups = [g for g in groups
+                                 if g.__class__ is MutuallyExclusiveCallbackGroup]
+        plan.other_groups = any(g.__class__ not in (MutuallyExclusiveCallbackGroup,
+                                                    ReentrantCallbackGroup) for g in groups)
+        plan.contents = _WaitSetContents.of(plan, plan.entities)
         self._plan = plan
         return plan
 
     def _fill_wait_set(self, plan: _PassPlan, busy: frozenset[Any]) -> Any:
         """The executor's wait set, cleared and filled with the entities of ``plan`` that
         are not ``busy`` (made anew only when their numbers change)."""
-        def free(entities: list[Any]) -> list[Any]:
-            return [e for e in entities if e not in busy] if busy else entities
-        subs, guards, timers = free(plan.subscriptions), free(plan.guards), free(plan.timers)
-        clients, services = free(plan.clients), free(plan.services)
-        waitables = [(w, n) for w, n in plan.waitables if w not in busy] if busy \
-            else plan.waitables
-        size = [len(subs), len(guards), len(timers), len(clients), len(services), 0]
-        for _, count in waitables:
-            size[0] += count.num_subscriptions
-            size[1] += count.num_guard_conditions
-            size[2] += count.num_timers
-            size[3] += count.num_clients
-            size[4] += count.num_services
-            size[5] += count.num_events
-        if self._wait_set is None or self._wait_set_size != tuple(size):
-            self._wait_set = _rclpy.WaitSet(*size, self._context.handle)
-            self._wait_set_size = tuple(size)
+        filled = plan.contents
+        if busy or filled is None:
+            filled = _WaitSetContents.of(plan, [e for e in plan.entities if e not in busy])
+        if self._wait_set is None or self._wait_set_size != filled.size:
+            self._wait_set = _rclpy.WaitSet(*filled.size, self._context.handle)
+            self._wait_set_size = filled.size
         wait_set = self._wait_set
         wait_set.clear_entities()
-        for sub in subs:
-            wait_set.add_subscription(sub.handle)
-        for client in clients:
-            wait_set.add_client(client.handle)
-        for service in services:
-            wait_set.add_service(service.handle)
-        for tmr in timers:
-            wait_set.add_timer(tmr.handle)
-        for gc in guards:
+        for add, handles in ((wait_set.add_subscription, filled.subscriptions),
+                             (wait_set.add_client, filled.clients),
+                             (wait_set.add_service, filled.services),
+                             (wait_set.add_timer, filled.timers)):
+            for handle in handles:
+                add(handle)
+        for gc in filled.guards:
             if gc._executor_triggered:  # retrigger one triggered but not handled, as rclpy
                 gc.trigger()
             wait_set.add_guard_condition(gc.handle)
-        for waitable, _ in waitables:
+        for waitable in filled.waitables:
             waitable.add_to_wait_set(wait_set)
         return wait_set
+
+
+@dataclass
+class _WaitSetContents:
+    """What a wait set holds: handles, guard conditions, waitables, and its size."""
+
+    subscriptions: list[Any]
+    clients: list[Any]
+    services: list[Any]
+    timers: list[Any]
+    guards: list[Any]
+    waitables: list[Any]
+    size: tuple[int, ...]
+    """Subscriptions, guard conditions, timers, clients, services, events."""
+
+    @classmethod
+    def of(cls, plan: _PassPlan, entities: list[Any]) -> _WaitSetContents:
+        """The contents for those of ``plan``'s entities in ``entities``."""
+        chosen = {id(e) for e in entities}
+
+        def handles(kind: list[Any]) -> list[Any]:
+            return [e.handle for e in kind if id(e) in chosen]
+        contents = cls(
+            subscriptions=handles(plan.subscriptions), clients=handles(plan.clients),
+            services=handles(plan.services), timers=handles(plan.timers),
+            guards=[g for g in plan.guards if id(g) in chosen],
+            waitables=[w for w, _ in plan.waitables if id(w) in chosen], size=())
+        size = [len(contents.subscriptions), len(contents.guards), len(contents.timers),
+                len(contents.clients), len(contents.services), 0]
+        for waitable, count in plan.waitables:
+            if id(waitable) in chosen:
+                size[0] += count.num_subscriptions
+                size[1] += count.num_guard_conditions
+                size[2] += count.num_timers
+                size[3] += count.num_clients
+                size[4] += count.num_services
+                size[5] += count.num_events
+        contents.size = tuple(size)
+        return contents
 
 
 @dataclass
@@ -407,16 +439,19 @@ class _PassPlan:
     waitables: list[tuple[Any, Any]] = field(default_factory=list)
     """With the number of entities of each kind each puts in a wait set."""
     entities: list[Any] = field(default_factory=list)
-    groups: list[Any] = field(default_factory=list)
+    exclusive_groups: list[MutuallyExclusiveCallbackGroup] = field(default_factory=list)
+    other_groups: bool = False
+    """A group neither mutually exclusive nor reentrant: asked entity by entity."""
+    contents: Optional[_WaitSetContents] = None
+    """The wait set's contents when no entity is busy."""
 
     def busy_entities(self) -> frozenset[Any]:
         """Entities rclpy's ``can_execute`` would leave out of the wait set now: a handler
         made but not run, or a mutually exclusive group already executing (a coroutine that
         awaits). Usually none, checked group by group."""
-        idle = all(
-            (g.__class__ is MutuallyExclusiveCallbackGroup and g._active_entity is None)
-            or g.__class__ is ReentrantCallbackGroup for g in self.groups)
-        if idle and not any(e._executor_event for e in self.entities):
+        if (not self.other_groups
+                and all(g._active_entity is None for g in self.exclusive_groups)
+                and not any(map(_EXECUTOR_EVENT, self.entities))):
             return frozenset()
         return frozenset(e for e in self.entities
                          if e._executor_event or not e.callback_group.can_execute(e))
@@ -432,6 +467,9 @@ def tighten_timer_slack() -> bool:
         return bool(libc.prctl(PR_SET_TIMERSLACK, TIGHT_TIMER_SLACK_NS, 0, 0, 0) == 0)
     except (OSError, AttributeError):
         return False
+
+
+_EXECUTOR_EVENT = attrgetter("_executor_event")
 
 
 def _is_coroutine(callback: Any, planned: Any, planned_is_coroutine: bool) -> bool:
