@@ -48,6 +48,7 @@ Bonnafous & Lamiraux 2003 (laser σ ≈ 15 mm, 0.5° steps), "proposal" marks ou
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -694,6 +695,17 @@ def rebound_corrected_angle(t1: ArrayLike, t2_prime: ArrayLike) -> float | Float
     return np.asarray(theta, dtype=np.float64)
 
 
+def _rebound_angle(t1: float, t2_prime: float) -> float:
+    """:func:`rebound_corrected_angle` of two floats, the same value without the array
+    machinery (np.arctan kept: ``math.atan`` may differ in the last bit)."""
+    if not (t1 > 0.0 and t2_prime >= t1):  # also false for NaN
+        return math.nan
+    tan_sq = 1.0 - t1 / t2_prime
+    if not math.isfinite(tan_sq):
+        return math.nan
+    return float(np.arctan(math.sqrt(tan_sq)))
+
+
 @overload
 def rebound_corrected_angle_from_naive(theta_prime: float, l1: float, d: float) -> float: ...
 @overload
@@ -797,7 +809,15 @@ def sonar_echo_points(ranges: ArrayLike, sensor_poses: ArrayLike) -> FloatArray:
     """
     r = np.asarray(ranges, dtype=np.float64)
     poses = np.asarray(sensor_poses, dtype=np.float64)
-    axes = np.column_stack((np.cos(poses[:, 2]), np.sin(poses[:, 2])))
+    return _echo_points(r, poses, _sensor_axes(poses))
+
+
+def _sensor_axes(poses: FloatArray) -> FloatArray:
+    """Unit axes ``(N, 2)`` of sensors posed ``(N, 3)``."""
+    return np.column_stack((np.cos(poses[:, 2]), np.sin(poses[:, 2])))
+
+
+def _echo_points(r: FloatArray, poses: FloatArray, axes: FloatArray) -> FloatArray:
     return np.asarray(poses[:, :2] + r[:, None] * axes, dtype=np.float64)
 
 
@@ -808,10 +828,11 @@ def _gradient_run(side_ranges: FloatArray, params: SonarSegmentationParams) -> I
     (the missing ratio is tested separately). Ties go to the run with the nearest echo (the
     conservative choice).
     """
-    cuts = np.flatnonzero(np.abs(np.diff(side_ranges)) > params.max_gradient) + 1
-    runs = np.split(np.arange(len(side_ranges)), cuts)
-    best = max(runs, key=lambda run: (len(run), -float(side_ranges[run].min())))
-    return np.asarray(best, dtype=np.intp)
+    cuts = (np.flatnonzero(np.abs(np.diff(side_ranges)) > params.max_gradient) + 1).tolist()
+    bounds = [0, *cuts, len(side_ranges)]
+    start, stop = max(itertools.pairwise(bounds),
+                      key=lambda run: (run[1] - run[0], -float(side_ranges[run[0]:run[1]].min())))
+    return np.arange(start, stop, dtype=np.intp)
 
 
 def _outward_normal(fit: _LineFit, axes: FloatArray) -> FloatArray:
@@ -904,7 +925,7 @@ def _rebound_normal(
     l1, l2 = float(side_ranges[k1]), float(side_ranges[k2])
     baseline = side_poses[k2, :2] - side_poses[k1, :2]
     d = float(np.hypot(*baseline))
-    theta = rebound_corrected_angle(l1, l2)
+    theta = _rebound_angle(l1, l2)
     if d == 0.0 or not rebound_suspected(l1, d, theta):
         return None
     phi = float(side_poses[k1, 2])
@@ -959,9 +980,9 @@ def segment_sonar_side(
         return None
 
     side_ranges, side_poses = ranges[idx], sensor_poses[idx]
-    points = sonar_echo_points(side_ranges, side_poses)
+    axes = _sensor_axes(side_poses)
+    points = _echo_points(side_ranges, side_poses, axes)
     fit = _tls_fit(points)
-    axes = np.column_stack((np.cos(side_poses[:, 2]), np.sin(side_poses[:, 2])))
     fitted_normal = _outward_normal(fit, axes)
     normal = fitted_normal
     corrected = None
