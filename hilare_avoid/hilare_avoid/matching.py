@@ -133,7 +133,9 @@ def classify(
         ).any(axis=1)
     )
     pts = obstacles.points
-    pt_known = match_points(pts, vp, params.eps_p) | points_near_segments(pts, vs, params.eps_p)
+    pt_known = points_near_segments(pts, vs, params.eps_p)
+    if vp.shape[0]:
+        pt_known |= match_points(pts, vp, params.eps_p)
     return obstacles.with_known(seg_known, pt_known)
 
 
