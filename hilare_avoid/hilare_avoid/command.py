@@ -279,14 +279,20 @@ def safe_command(
 def reachable_box(
     v_prev: float, w_prev: float, dt: float, limits: LimitsLike
 ) -> tuple[float, float, float, float]:
-    """(v_lo, v_hi, ω_lo, ω_hi) the saturation of §1.7.5 allows after one period ``dt``."""
+    """(v_lo, v_hi, ω_lo, ω_hi) the saturation of §1.7.5 allows after one period ``dt``.
+
+    A speed beyond its limit by more than one period's change (a measured speed, not one we
+    commanded) saturates to the limit whatever the command: the range is that single value
+    (an empty range made :func:`safe_command` fail).
+    """
     dv, dw = limits.a_max * dt, limits.alpha_max * dt
-    return (
-        max(-limits.v_max, v_prev - dv),
-        min(limits.v_max, v_prev + dv),
-        max(-limits.w_max, w_prev - dw),
-        min(limits.w_max, w_prev + dw),
-    )
+    v_lo, v_hi = max(-limits.v_max, v_prev - dv), min(limits.v_max, v_prev + dv)
+    w_lo, w_hi = max(-limits.w_max, w_prev - dw), min(limits.w_max, w_prev + dw)
+    if v_lo > v_hi:
+        v_lo = v_hi = max(-limits.v_max, min(limits.v_max, v_prev))
+    if w_lo > w_hi:
+        w_lo = w_hi = max(-limits.w_max, min(limits.w_max, w_prev))
+    return v_lo, v_hi, w_lo, w_hi
 
 
 def saturated_command(

@@ -144,3 +144,19 @@ def test_reachable_box_is_one_period_of_saturation(profile) -> None:
     assert command.reachable_box(0.39, -0.79, 0.05, limits) == pytest.approx(
         (0.375, 0.4, -0.8, -0.76)
     )
+
+
+def test_a_speed_beyond_its_limit_saturates_to_the_limit_and_the_filter_still_answers(
+    profile,
+) -> None:
+    limits = profile.limits
+    for v_prev, w_prev in [(0.6, 0.0), (-0.6, 1.2), (0.2, -1.5)]:
+        box = command.reachable_box(v_prev, w_prev, 0.05, limits)
+        assert box[0] <= box[1] and box[2] <= box[3]
+        for v_cmd, w_cmd in [(-1.0, -1.0), (0.0, 0.0), (1.0, 1.0)]:
+            v, w = kinematics.saturate(v_prev, w_prev, v_cmd, w_cmd, 0.05, limits)
+            assert box[0] <= v <= box[1] and box[2] <= w <= box[3]
+        # a constraint that the box cannot meet: the box point with the least violation
+        blocking = (np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([-0.5, -0.5]))
+        v, w = command.safe_command(0.3, 0.0, blocking, limits, box)
+        assert box[0] <= v <= box[1] and box[2] <= w <= box[3]
