@@ -135,6 +135,8 @@ class SimNode(Node):
         self._driven.clock_callback(self._clock_msg)
 
     def _publish_clock(self, stamp: Optional[Any] = None) -> None:
+        if self.clock_pub.get_subscription_count() == 0:
+            return  # volatile: a reader that has not matched would not get it either
         self._clock_msg.clock = stamp if stamp is not None else seconds_to_time_msg(
             self.sim.time)
         self.clock_pub.publish(self._clock_msg)
