@@ -289,6 +289,8 @@ class AvoidModule(GenomModule[AvoidConfig]):
             if not getattr(self.config, f"use_{name}"):
                 continue
             msg = reader.value
+            if msg is None:  # cannot be: its age was finite; for the type checker
+                return None, f"{reader.topic} never received"
             if name == "us":
                 faces = {f.strip() for f in self.config.us_faces.split(",")}
                 msg = _with_labels(msg, faces)
