@@ -26,7 +26,10 @@ from hilare_sim.sweep import (
 )
 from hilare_sim.sweep_worlds import generate
 
-SHORT_SEEDS = [1, 7]  # seed 1: a 1.29 m door (Band refuses it), 7: Band reaches the goal
+SHORT_SEEDS = [1, 7]
+"""Short preset. Seed 1: a 1.29 m door, which Pilo + Avoid passes and Band (diff-drive metric)
+builds a band through but ends BLOCKED at (Reeds-Shepp refuses the path); seed 7: both modes
+reach the goal."""
 
 
 def test_seed_lists() -> None:
@@ -118,7 +121,7 @@ def _consistent(document: dict, seeds: list[int], modes: list[str]) -> None:
 
 
 def test_a_short_sweep_has_no_collision_and_writes_its_summary(tmp_path: Path) -> None:
-    # 2 seeds x 2 modes in small rooms (goals about 3 m away): about 20 s of wall time
+    # 2 seeds x 2 modes in small rooms (goals about 3 m away): about 35 s of CPU (67 s of wall time at load 2.5)
     out = tmp_path / "sweep.json"
     lines: list[str] = []
     document = run_sweep(SHORT_SEEDS, list(DEFAULT_MODES), "short", out=out,
@@ -136,7 +139,9 @@ KNOWN_COLLISIONS: dict[str, str] = {}
 """Collisions the 20-seed sweep shows now (module bugs, reported): the test fails on any other
 one, and on a known one that has gone (remove it here). "1/pilo_avoid" (the rear corner swept
 into a door jamb the laser no longer saw, while Avoid turned the robot on the spot) went with
-Avoid's laser memory (hilare_avoid/memory.py)."""
+Avoid's laser memory (hilare_avoid/memory.py); "26/pilo_avoid" of the 50-seed sweep (a jamb
+tip forgotten while the laser's edge beams grazed past it) with the memory forgetting only
+what a scan shows free."""
 
 
 @pytest.mark.scenario  # 5-10 minutes of wall time

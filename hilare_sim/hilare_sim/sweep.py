@@ -8,13 +8,25 @@ in process, simulated sensors):
 
 * ``pilo_avoid``: modules loco, us, laser, avoid, pilo; ``pilo.execute`` of the path (a
   ``nav_msgs/Path``) with ``avoidance: true`` (Avoid tracks ``/pilo/ref``, Loco ``/avoid/ref``);
-* ``band``: modules loco, us, laser, band; ``band.run`` of the path (Loco tracks
-  ``/band/ref``), Band's default Reeds-Shepp metric;
-* ``band_dd``: the same with Band's ``metric: diff_drive`` (not in the default modes): the
-  Reeds-Shepp metric grows the obstacles by the body's enclosing radius (0.586 m) and asks
-  R_min = 0.566 m more, so it refuses (NO_FEASIBLE_BAND) any planned path passing within
-  about 1.15 m of a seen obstacle, every door of 1.05-1.30 m among them; the diff-drive
-  metric measures the footprint's own clearance against R_min = 0.05 m.
+* ``band_dd``: modules loco, us, laser, band; ``band.run`` of the path (Loco tracks
+  ``/band/ref``) with Band's ``metric: diff_drive`` (translation + rotation, [K] §6.1: the
+  metric of a robot without a minimum turning radius, which Hilare2 is, seed-part3 §3.9);
+* ``band``: the same with Band's default metric, Reeds-Shepp with a virtual turning radius
+  ([K] §6.2, the car-like case; not in the default modes). It grows the obstacles by the
+  body's enclosing radius (0.586 m) and asks R_min = √2 R = 0.566 m more, so it refuses
+  (NO_FEASIBLE_BAND) any planned path passing within about 1.15 m of a seen obstacle, every
+  door of 1.05-1.30 m among them; the diff-drive metric measures the footprint's own
+  clearance against R_min = 0.05 m.
+
+Seeds 0-49 (2026-12-13, commit a279837): ``pilo_avoid`` 22/50 OK, 28 LOCAL_MINIMUM, no
+collision, least clearance 0.038 m (seed 8); ``band`` 2/50 OK, 48 NO_FEASIBLE_BAND (refused
+beside 35 unknown boxes, 8 doors, 5 known boxes), no collision; ``band_dd`` 7/50 OK,
+37 NO_FEASIBLE_BAND (36 beside an unknown box, 1 door), 5 BLOCKED, 1 TIMEOUT, no collision,
+least clearance 0.073 m (a BLOCKED run), 0.494 m over the successes. Most Band failures are
+the sweep's unknown boxes near the path (``SweepConfig.on_path_probability``): the rooms are
+within the laser's 8 m, so Band sees the box before it builds the band, and a band is built
+only through free bubbles ([K] pp. 110-112, the initial band); it deforms a band round what
+appears later (``band_room_box``), it does not plan round what is already there.
 
 Each run gives its final report, simulated and wall time, the smallest footprint clearance,
 the collisions and the distance of the robot's axle from the goal at the end. A run
@@ -23,7 +35,8 @@ are failures, counted and reported (an unknown box may rightly make a goal unrea
 a collision is never acceptable: :func:`main` exits 1 when any run collided (2 when a run
 could not be run at all).
 
-``scripts/run.sh python scripts/sweep.py --seeds 0-19 --modes pilo_avoid,band --out sweep.json``
+``scripts/run.sh python scripts/sweep.py --seeds 0-19 --out sweep.json`` (default modes
+``pilo_avoid,band_dd``; ``--modes pilo_avoid,band,band_dd`` for all three)
 """
 
 from __future__ import annotations
@@ -49,7 +62,8 @@ from hilare_sim.scenario_spec import load_scenario
 from hilare_sim.sweep_worlds import PRESETS, SweepWorld, generate
 
 MODES = ("pilo_avoid", "band", "band_dd")
-DEFAULT_MODES = ("pilo_avoid", "band")
+DEFAULT_MODES = ("pilo_avoid", "band_dd")
+"""Pilo + Avoid, and Band with the metric of Hilare2's profile (module docstring)."""
 GOAL_TOLERANCE = 0.15
 """[m] the axle's distance from the goal for a success (as the shipped P1 and Band scenarios)."""
 V_NOMINAL = 0.4
