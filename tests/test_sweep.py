@@ -121,7 +121,7 @@ def _consistent(document: dict, seeds: list[int], modes: list[str]) -> None:
 
 
 def test_a_short_sweep_has_no_collision_and_writes_its_summary(tmp_path: Path) -> None:
-    # 2 seeds x 2 modes in small rooms (goals about 3 m away): about 35 s of CPU (67 s of wall time at load 2.5)
+    # 2 seeds x 2 modes in small rooms (goals about 3 m away): about 35 s of CPU
     out = tmp_path / "sweep.json"
     lines: list[str] = []
     document = run_sweep(SHORT_SEEDS, list(DEFAULT_MODES), "short", out=out,
