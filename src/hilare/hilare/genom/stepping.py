@@ -201,7 +201,12 @@ class SteppingExecutor(SingleThreadedExecutor):
             plan, busy)
 
         waited = self._plan  # still current: no handler has run since the wait
-        for node_plan in plan.per_node:
+        # a waitable is ready only if one of its own entities is: when every ready entity is
+        # a node's own, asking each waitable (8 calls under a lock per pass) is skipped
+        waitables_may_be_ready = plan.waitables_hidden or not (
+            timers_ready <= plan.node_pointers and subs_ready <= plan.node_pointers
+            and clients_ready <= plan.node_pointers and services_ready <= plan.node_pointers)
+        for node_plan in plan.per_node if waitables_may_be_ready else ():
             for wt in node_plan.waitables:
                 if wt in busy or (self._plan is not waited and not _still_in(wt, node_plan)):
                     continue
@@ -341,6 +346,11 @@ class SteppingExecutor(SingleThreadedExecutor):
         plan.other_groups = any(g.__class__ not in (MutuallyExclusiveCallbackGroup,
                                                     ReentrantCallbackGroup) for g in groups)
         plan.contents = _WaitSetContents.of(plan, plan.entities)
+        plan.node_pointers = {pointer for n in plan.per_node
+                              for kind in (n.timers, n.subscriptions, n.clients, n.services)
+                              for _, pointer, *_ in kind}
+        plan.waitables_hidden = any(count.num_guard_conditions or count.num_events
+                                    for _, count in plan.waitables)
         self._plan = plan
         return plan
 
@@ -444,6 +454,12 @@ class _PassPlan:
     """A group neither mutually exclusive nor reentrant: asked entity by entity."""
     contents: Optional[_WaitSetContents] = None
     """The wait set's contents when no entity is busy."""
+    node_pointers: set[int] = field(default_factory=set)
+    """Wait-set pointers of the nodes' own timers, subscriptions, clients and services (a
+    ready pointer outside them is a waitable's)."""
+    waitables_hidden: bool = False
+    """A waitable waits on guard conditions or events, whose readiness is not told apart:
+    every waitable is asked at every pass."""
 
     def busy_entities(self) -> frozenset[Any]:
         """Entities rclpy's ``can_execute`` would leave out of the wait set now: a handler
