@@ -390,10 +390,10 @@ def _cubic_duration_bracket(phi_i: float, phi_f: float, phi_m: float) -> tuple[f
 def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
     """One cubic (7.17-7.18): the shortest duration with φ' <= φ_m and φ' >= 0.
 
-    The duration (u = Δs/T) is the bisection's answer to 1e-9 relative; the bracket of
-    :func:`_cubic_duration_bracket` answers its steps outside a 2e-10 wide window around the
-    closed form, so that only the few steps inside it evaluate the cubic: the same steps and
-    the same result, bit for bit, as evaluating at every step.
+    The duration (u = Δs/T) is the upper end of :func:`_cubic_duration_bracket`, 1e-10
+    relative above the closed form (digest §3.5 a), where max φ' <= φ_m is checked: within
+    the 1e-9 of the bisection it replaces. Where the bracket is not established (an end rate
+    at φ_m: max φ' stays at φ_m beyond the closed form), the bisection to 1e-9 relative.
 
     Raises:
         InfeasibleTimingError: the end rates exceed φ_m or no monotone cubic exists.
@@ -401,13 +401,28 @@ def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
     if max(phi_i, phi_f) > phi_m * (1 + 1e-9):
         raise InfeasibleTimingError(f"end rates {phi_i:.4g}, {phi_f:.4g} exceed φ_m = {phi_m:.4g}")
     below, above = _cubic_duration_bracket(phi_i, phi_f, phi_m)
+    if math.isfinite(below) and math.isfinite(above):
+        u = above  # the smallest duration lies in [below, above], 2e-10 wide
+    else:
+        u = _cubic_duration_by_bisection(phi_i, phi_f, phi_m, below)
+    if _cubic_rate_extremes(phi_i, phi_f, u)[1] < -1e-9:
+        raise InfeasibleTimingError(
+            f"the cubic from φ_i = {phi_i:.4g} to φ_f = {phi_f:.4g} under φ_m = {phi_m:.4g} "
+            "would move backward"
+        )
+    return TimeLaw((_hermite(0.0, u, 0.0, 1.0, phi_i, phi_f),))
+
+
+def _cubic_duration_by_bisection(phi_i: float, phi_f: float, phi_m: float,
+                                 below: float) -> float:
+    """The smallest u with max φ' <= φ_m to 1e-9 relative (every u <= ``below`` is too fast).
+
+    Raises:
+        InfeasibleTimingError: no duration up to 1e9 T reaches the end rates.
+    """
 
     def too_fast(u: float) -> bool:
-        if u <= below:
-            return True
-        if u >= above:
-            return False
-        return _cubic_rate_extremes(phi_i, phi_f, u)[0] > phi_m
+        return u <= below or _cubic_rate_extremes(phi_i, phi_f, u)[0] > phi_m
 
     # the smallest u with max φ' <= φ_m; max φ' decreases as u grows
     lo, hi = 1e-9, 1.0
@@ -419,21 +434,11 @@ def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
         if hi - lo <= 1e-9 * hi:
             break
         mid = 0.5 * (lo + hi)
-        if mid <= below:
-            lo = mid
-        elif mid >= above:
-            hi = mid
-        elif _cubic_rate_extremes(phi_i, phi_f, mid)[0] > phi_m:
+        if too_fast(mid):
             lo = mid
         else:
             hi = mid
-    u = hi
-    if _cubic_rate_extremes(phi_i, phi_f, u)[1] < -1e-9:
-        raise InfeasibleTimingError(
-            f"the cubic from φ_i = {phi_i:.4g} to φ_f = {phi_f:.4g} under φ_m = {phi_m:.4g} "
-            "would move backward"
-        )
-    return TimeLaw((_hermite(0.0, u, 0.0, 1.0, phi_i, phi_f),))
+    return hi
 
 
 def spline_law(phi_i: float, phi_f: float, phi_m: float, cruise_share: float = 0.0,
@@ -683,13 +688,13 @@ def interpolate_rates(table: RateInterpolation, phi: FloatArray) -> FloatArray:
     return out
 
 
-def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
-                 slack: float = 1e-6, stride: int = 1) -> FloatArray:
-    """For each law, whether its sampled profile on ``geometry`` respects the four limits.
+def _limit_ratios(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
+                  stride: int = 1) -> tuple[FloatArray, FloatArray]:
+    """(peaks, bounds): the sampled peaks |v|, |ω|, |a|, |α| (4, M) of each law's profile on
+    ``geometry`` and the four limits (4, 1).
 
-    The verdicts of one check per law, computed at once: the searches of :func:`parameterize`
-    ask about several candidate laws per step. v = |B'|φ', ω = Ω φ', a = d|B'|/dt φ'² + |B'|φ''
-    and α = dΩ/dt φ'² + Ω φ'' (Ω = κ|B'|), with the rates interpolated from the table.
+    v = |B'|φ', ω = Ω φ', a = d|B'|/dt φ'² + |B'|φ'' and α = dΩ/dt φ'² + Ω φ'' (Ω = κ|B'|),
+    with the rates interpolated from the table; all laws at once (one array pass).
     """
     phi, d1, d2 = _evaluate_laws(laws, SAMPLES, stride)
     rates = interpolate_rates(geometry.rate_interpolation, phi)  # |B'|, Ω, d|B'|/dt, dΩ/dt
@@ -699,8 +704,38 @@ def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike
     np.multiply(rates[2:], d1 * d1, out=profile[2:])
     profile[2:] += moving * d2  # a, α
     peaks = np.abs(profile).max(axis=2)  # (4, M)
-    bounds = np.array([limits.v_max, limits.w_max, limits.a_max, limits.alpha_max])
-    return np.asarray((peaks <= (bounds * (1 + slack))[:, None]).all(axis=0))
+    bounds = np.array([[limits.v_max], [limits.w_max], [limits.a_max], [limits.alpha_max]])
+    return peaks, bounds
+
+
+def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
+                 slack: float = 1e-6, stride: int = 1) -> FloatArray:
+    """For each law, whether its sampled profile on ``geometry`` respects the four limits
+    (each peak of :func:`_limit_ratios` within its bound, ``slack`` relative)."""
+    peaks, bounds = _limit_ratios(geometry, laws, limits, stride)
+    return np.asarray((peaks <= bounds * (1 + slack)).all(axis=0))
+
+
+LIMIT_CHECK_SLACK = 1e-6
+"""Relative slack of the limit checks of the φ_m search."""
+
+
+def _laws_within_and_load(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
+                          stride: int = 1) -> tuple[list[bool], list[float]]:
+    """:func:`_laws_within`'s verdicts, and per law its *load*: the largest of |v|/v_m,
+    |ω|/ω_m, sqrt(|a|/a_m), sqrt(|α|/α_m).
+
+    The load steers the φ_m search (the verdicts alone decide feasibility). From rest to
+    rest the laws of §7.2 are one shape scaled in time, φ(s) = Ψ(φ_m s), so v, ω grow as φ_m
+    and a, α as φ_m² at the same curve points: the load is then exactly proportional to φ_m,
+    and otherwise close to it, which is what the secant steps of :meth:`_LawSearch.refine`
+    rely on for speed (not for correctness).
+    """
+    peaks, bounds = _limit_ratios(geometry, laws, limits, stride)
+    verdicts = (peaks <= bounds * (1 + LIMIT_CHECK_SLACK)).all(axis=0)
+    ratios = peaks / bounds
+    np.sqrt(ratios[2:], out=ratios[2:])
+    return verdicts.tolist(), ratios.max(axis=0).tolist()
 
 
 SCAN_FRACTIONS = np.linspace(0.05, 1.0, 20)
@@ -709,31 +744,25 @@ SCAN_FRACTIONS = np.linspace(0.05, 1.0, 20)
 PRESCREEN_STRIDE = 8
 """Every 8th sample (21 of the 161, both ends included) for the prescreen of a scan."""
 
-BISECTION_LEVELS = 3
-"""Bisection steps resolved per batch: all 2^levels − 1 midpoints they may visit."""
+REFINE_BATCHES = 40
+"""At most this many batches of the φ_m refinement (each one at least halves the bracket)."""
 
-BISECTION_STEPS = 40
-"""At most this many bisection steps on φ_m."""
+CLUSTER_OFFSETS = (-1.35, -0.45, 0.45, 1.35)
+"""Candidates around a predicted root, in units of RATE_TOLERANCE·φ: 0.9 apart, so that two
+neighbours astride the root end the search; they catch a prediction off by up to 1.35."""
+
+CLUSTER_WINGS = (-0.02, 0.02)
+"""Two more candidates at ±2 % of the prediction: a missed cluster still shrinks the
+bracket around it, and the next secant step works on close points."""
 
 
-BisectionPath = tuple[bool, ...]
-"""The outcomes (True: feasible, the lower end moves up) of the bisection steps so far."""
+@dataclass
+class _Probe:
+    """One checked candidate rate: its law if feasible (else None) and its load."""
 
-
-def _bisection_tree(lo: float, hi: float, levels: int) -> dict[BisectionPath, float]:
-    """The midpoints the next ``levels`` steps of the bisection of [lo, hi] may visit, by the
-    outcomes leading to them (a branch ends where the interval is within the tolerance)."""
-    tree: dict[BisectionPath, float] = {}
-    pending: list[tuple[BisectionPath, float, float]] = [((), lo, hi)]
-    while pending:
-        path, lo_, hi_ = pending.pop()
-        if len(path) == levels or hi_ - lo_ <= RATE_TOLERANCE * hi_:
-            continue
-        mid = 0.5 * (lo_ + hi_)
-        tree[path] = mid
-        pending.append(((*path, True), mid, hi_))
-        pending.append(((*path, False), lo_, mid))
-    return tree
+    phi_m: float
+    law: Optional[TimeLaw]
+    load: Optional[float]
 
 
 class _LawSearch:
@@ -755,62 +784,81 @@ class _LawSearch:
         except InfeasibleTimingError:
             return None
 
-    def check(self, laws: Sequence[Optional[TimeLaw]],
-              prescreen: bool = False) -> list[Optional[TimeLaw]]:
-        """Each law if it exists and respects the limits, else None.
+    def probe(self, phi_ms: Sequence[float], laws: Optional[Sequence[Optional[TimeLaw]]] = None,
+              prescreen: bool = False) -> list[_Probe]:
+        """Each candidate checked: its law kept when it exists and respects the limits.
 
         ``prescreen``: for laws expected to fail, check every ``PRESCREEN_STRIDE``-th sample
         first and the full profile only for those that pass (the same verdicts: a violation
-        among those samples is one among all).
+        among those samples is one among all); the load is then that of the samples checked
+        last.
         """
+        if laws is None:
+            laws = [self.law(phi_m) for phi_m in phi_ms]
+        probes = [_Probe(phi_m, None, None) for phi_m in phi_ms]
         pending = [k for k, law in enumerate(laws) if law is not None]
         for stride in (PRESCREEN_STRIDE, 1) if prescreen else (1,):
             if not pending:
                 break
             batch = [law for k in pending if (law := laws[k]) is not None]
-            verdicts = _laws_within(self.geometry, batch, self.limits, stride=stride)
-            pending = [k for k, ok in zip(pending, verdicts.tolist(), strict=True) if ok]
-        passed = set(pending)
-        return [law if k in passed else None for k, law in enumerate(laws)]
-
-    def feasible(self, phi_ms: Sequence[float],
-                 prescreen: bool = False) -> list[Optional[TimeLaw]]:
-        """Per candidate φ_m, its law if it exists and respects the limits, else None."""
-        return self.check([self.law(phi_m) for phi_m in phi_ms], prescreen)
+            verdicts, loads = _laws_within_and_load(self.geometry, batch, self.limits, stride)
+            for k, load in zip(pending, loads, strict=True):
+                probes[k].load = load
+            pending = [k for k, ok in zip(pending, verdicts, strict=True) if ok]
+        for k in pending:
+            probes[k].law = laws[k]
+        return probes
 
     def first_feasible(self, phi_ms: Sequence[float],
-                       prescreen: bool = False) -> Optional[tuple[float, TimeLaw]]:
-        """The first candidate (in order) that is feasible and its law."""
-        for phi_m, law in zip(phi_ms, self.feasible(phi_ms, prescreen), strict=True):
-            if law is not None:
-                return phi_m, law
+                       prescreen: bool = False) -> Optional[_Probe]:
+        """The first candidate (in order) that is feasible."""
+        for probe in self.probe(phi_ms, prescreen=prescreen):
+            if probe.law is not None:
+                return probe
         return None
 
-    def bisect(self, lo: float, law: TimeLaw) -> tuple[float, TimeLaw]:
-        """The bisection of φ_m in [lo, φ_cap] (lo feasible with ``law``) to
-        ``RATE_TOLERANCE``.
+    def refine(self, lo: _Probe, hi: _Probe) -> _Probe:
+        """The largest feasible φ_m found in [lo, hi] (lo feasible, hi not), to the bisection's
+        guarantee: on return some infeasible rate lies within ``RATE_TOLERANCE`` of it above
+        (hi − lo <= RATE_TOLERANCE·hi, hi infeasible or the cap).
 
-        Each batch holds the midpoints of the next ``BISECTION_LEVELS`` steps down both
-        branches, so the walk takes exactly the steps (and floating-point midpoints) of a
-        one-check-per-step bisection.
+        Bracketing regula falsi on ``load − 1`` in batches: each batch holds a cluster around
+        the secant's root (:data:`CLUSTER_OFFSETS`, which usually ends the search), two wings
+        and the midpoint (so the bracket at least halves, as a bisection step does); the
+        bracket becomes the largest feasible candidate and the next one above it. Without
+        loads (no law at hi), the load is taken proportional to φ_m from lo.
         """
-        hi = self.phi_cap
-        steps = 0
-        while steps < BISECTION_STEPS and not hi - lo <= RATE_TOLERANCE * hi:
-            tree = _bisection_tree(lo, hi, min(BISECTION_LEVELS, BISECTION_STEPS - steps))
-            paths = list(tree)
-            verdicts = dict(zip(paths, self.feasible([tree[q] for q in paths]), strict=True))
-            path: BisectionPath = ()
-            while path in tree:
-                mid = tree[path]
-                found = verdicts[path]
-                if found is not None:
-                    law, lo = found, mid
-                else:
-                    hi = mid
-                path += (found is not None,)
-                steps += 1
-        return lo, law
+        for _ in range(REFINE_BATCHES):
+            if hi.phi_m - lo.phi_m <= RATE_TOLERANCE * hi.phi_m:
+                break
+            guess = self._secant_root(lo, hi)
+            spacing = RATE_TOLERANCE * guess
+            candidates = {0.5 * (lo.phi_m + hi.phi_m)}
+            candidates.update(guess + offset * spacing for offset in CLUSTER_OFFSETS)
+            candidates.update(guess * (1.0 + wing) for wing in CLUSTER_WINGS)
+            inside = sorted(c for c in candidates if lo.phi_m < c < hi.phi_m)
+            probes = self.probe(inside)
+            above = hi
+            for probe in reversed(probes):
+                if probe.law is not None:
+                    lo, hi = probe, above
+                    break
+                above = probe
+            else:
+                hi = above
+        return lo
+
+    @staticmethod
+    def _secant_root(lo: _Probe, hi: _Probe) -> float:
+        """Where the load's chord between lo and hi reaches 1 (clipped into the bracket)."""
+        x0, x1 = lo.phi_m, hi.phi_m
+        if lo.load is not None and hi.load is not None and hi.load > lo.load:
+            guess = x0 + (1.0 - lo.load) * (x1 - x0) / (hi.load - lo.load)
+        elif lo.load is not None and lo.load > 0.0:
+            guess = x0 / lo.load
+        else:
+            guess = 0.5 * (x0 + x1)
+        return min(max(guess, x0), x1)
 
 
 def parameterize(
@@ -885,15 +933,17 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
     # the fastest fails most of the time: the next candidate shares its batch (from rest, the
     # cubic has no law at φ_m = 1e-9; then the next is the scan's first)
     scan_checked = 1 if slowest_law is None else 0
-    head = search.check([search.law(phi_cap), slowest_law,
+    head = search.probe([phi_cap, slowest, *scan[:scan_checked]],
+                        [search.law(phi_cap), slowest_law,
                          *(search.law(phi_m) for phi_m in scan[:scan_checked])])
-    first: Optional[tuple[float, TimeLaw]] = None
-    if head[0] is not None:
-        return TimedPiece(geometry, head[0], v_start, v_end, phi_cap)
-    if head[1] is not None:
-        first = slowest, head[1]
-    elif scan_checked and head[2] is not None:
-        first = scan[0], head[2]
+    fastest = head[0]
+    if fastest.law is not None:
+        return TimedPiece(geometry, fastest.law, v_start, v_end, phi_cap)
+    first: Optional[_Probe] = None
+    if head[1].law is not None:
+        first = head[1]
+    elif scan_checked and head[2].law is not None:
+        first = head[2]
     else:
         # the rest of the scan, which then mostly fails throughout: screened on a subset
         first = search.first_feasible(scan[scan_checked:], prescreen=True)
@@ -902,8 +952,9 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
             f"no {opts.law.value} law meets the limits from {v_start:.3g} to "
             f"{v_end:.3g} m/s on this piece"
         )
-    phi_m, law = search.bisect(*first)
-    return TimedPiece(geometry, law, v_start, v_end, phi_m)
+    found = search.refine(first, fastest)
+    assert found.law is not None  # refine keeps a feasible lower end
+    return TimedPiece(geometry, found.law, v_start, v_end, found.phi_m)
 
 
 def max_end_speed(

@@ -1,9 +1,12 @@
-"""The fast paths of the Bézier timing give the results of the plain implementation, bit for bit.
+"""The fast paths of the Bézier timing give the results of the plain implementation.
 
 The reference below is the implementation the fast paths replaced (one limit check per
-candidate law through :meth:`TimeLaw.evaluate` and ``np.interp``, one bisection step per
-evaluation of the cubic, the Bernstein basis recomputed per call). Every fast path is compared
-with it on random pieces and rates with ``==``, so a change in any bit fails.
+candidate law through :meth:`TimeLaw.evaluate` and ``np.interp``, a plain bisection of φ_m,
+one bisection step per evaluation of the cubic, the Bernstein basis recomputed per call). The
+tables, the interpolation and the limit checks are compared with it with ``==`` (a change in
+any bit fails); the searches are not bisections any more, and are compared within their
+tolerances: φ_m within RATE_TOLERANCE (secant steps instead of halvings), the cubic's duration
+within 1e-9 relative (its closed form instead of the bisection).
 """
 
 from __future__ import annotations
@@ -296,7 +299,7 @@ def test_batched_limit_checks_equal_one_check_per_law() -> None:
     assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
 
 
-def test_cubic_law_equals_the_plain_bisection() -> None:
+def test_cubic_law_is_the_plain_bisection_within_its_tolerance() -> None:
     rng = np.random.default_rng(8)
     cases = [(0.0, 0.0, 1.0), (1.0, 0.0, 1.0), (0.0, 1.0, 1.0), (1.0, 1.0, 1.0), (0.3, 0.3, 0.3),
              (0.2, 0.9, 1.0), (1e-9, 0.0, 1e-9), (0.5, 0.5, 0.5 * (1 + 1e-10))]
@@ -309,61 +312,150 @@ def test_cubic_law_equals_the_plain_bisection() -> None:
     outcomes = set()
     for phi_i, phi_f, phi_m in cases:
         try:
-            expected: object = reference_polynomial_law(phi_i, phi_f, phi_m).pieces
+            expected: Optional[TimeLaw] = reference_polynomial_law(phi_i, phi_f, phi_m)
         except InfeasibleTimingError:
-            expected = "infeasible"
+            expected = None
         try:
-            mine: object = polynomial_law(phi_i, phi_f, phi_m).pieces
+            mine: Optional[TimeLaw] = polynomial_law(phi_i, phi_f, phi_m)
         except InfeasibleTimingError:
-            mine = "infeasible"
-        assert mine == expected, (phi_i, phi_f, phi_m)
-        outcomes.add(expected == "infeasible")
+            mine = None
+        assert (mine is None) == (expected is None), (phi_i, phi_f, phi_m)
+        outcomes.add(expected is None)
+        if mine is None or expected is None:
+            continue
+        # the bisection stops within 1e-9·u above the shortest duration, the closed form's
+        # bracket 1e-10 above it
+        assert mine.duration == pytest.approx(expected.duration, rel=1.2e-9, abs=0.0)
+        # and the rate bound holds: max φ' <= φ_m (the cubic's extremes, both ends included)
+        _, d1, _ = mine.evaluate(np.linspace(0.0, mine.duration, 2001))
+        assert d1.max() <= phi_m * (1 + 1e-12) and d1.min() >= -1e-9
     assert outcomes == {True, False}
 
 
+def assert_within_limits(piece: TimedPiece, limits: KinematicLimits) -> None:
+    """The checked samples (those of the search) and a profile 12 times finer respect v_m,
+    ω_m, a_m and α_m (the finer one to the sampling's resolution)."""
+    table = reference_rate_table(piece.geometry)  # type: ignore[arg-type]
+    assert reference_within(piece, table, limits)
+    profile = piece.profile(12 * (SAMPLES - 1) + 1)
+    assert np.max(np.abs(profile.v)) <= limits.v_max * (1 + 1e-6)
+    assert np.max(np.abs(profile.w)) <= limits.w_max * (1 + 1e-3)
+    assert np.max(np.abs(profile.a)) <= limits.a_max * (1 + 2e-2)
+    assert np.max(np.abs(profile.alpha)) <= limits.alpha_max * (1 + 2e-2)
+
+
+SEARCH_GAP = RATE_TOLERANCE / (1.0 - RATE_TOLERANCE)
+"""Largest relative gap between two answers of the φ_m search: each one lies feasible within
+RATE_TOLERANCE·hi below an infeasible hi, hi <= φ/(1 − RATE_TOLERANCE), on both sides of the
+same change of feasibility."""
+
+
 @pytest.mark.parametrize("law", list(TimingLaw))
-def test_parameterize_equals_the_reference_search(law: TimingLaw) -> None:
+def test_parameterize_finds_the_bisection_rate_within_the_tolerance(law: TimingLaw) -> None:
+    """The secant search and the plain bisection of φ_m agree on feasibility and on the rate
+    (within the tolerance both stop at), and the law found respects the limits."""
     rng = np.random.default_rng(9)
     options = TimingOptions(law=law)
     outcomes = []
+    refined = 0
     for curve in random_curves(14, 45):
         for v_start, v_end in ((float(rng.uniform(0.0, 0.3)), 0.0),
                                (float(rng.uniform(0.0, 0.3)), float(rng.uniform(0.0, 0.3))),
                                (0.0, 0.0)):
             try:
-                expected: object = law_key(reference_parameterize(
-                    CurveGeometry(curve), v_start, v_end, HILARE2, options))
+                expected: Optional[TimedPiece] = reference_parameterize(
+                    CurveGeometry(curve), v_start, v_end, HILARE2, options)
             except InfeasibleTimingError:
-                expected = "infeasible"
+                expected = None
             try:
-                mine: object = law_key(parameterize(CurveGeometry(curve), v_start, v_end,
-                                                    HILARE2, options))
+                mine: Optional[TimedPiece] = parameterize(CurveGeometry(curve), v_start, v_end,
+                                                          HILARE2, options)
             except InfeasibleTimingError:
-                mine = "infeasible"
-            assert mine == expected, (curve.source, v_start, v_end)
-            outcomes.append(expected)
-    assert "infeasible" in outcomes and len(set(map(str, outcomes))) > 50
+                mine = None
+            where = (curve.source, v_start, v_end)
+            assert (mine is None) == (expected is None), where
+            outcomes.append(expected is None)
+            if mine is None or expected is None:
+                continue
+            assert mine.phi_max == pytest.approx(
+                expected.phi_max, rel=SEARCH_GAP, abs=0.0), where
+            # the law is the one of its rate, with the requested end speeds
+            assert mine.law == law_of(options, *end_rates(mine), mine.phi_max)
+            assert (mine.v_start, mine.v_end) == (v_start, v_end)
+            assert_within_limits(mine, HILARE2)
+            refined += expected.phi_max < expected_cap(mine)
+    assert any(outcomes) and not all(outcomes)
+    assert refined > 20  # the search below the cap was exercised
 
 
-def test_max_end_speed_and_the_profile_are_unchanged() -> None:
+def end_rates(piece: TimedPiece) -> tuple[float, float]:
+    """φ_i, φ_f of a timed curve piece (its end speeds over |B'| at the ends)."""
+    lin, _, _, _ = piece.geometry.rates(np.array([0.0, 1.0]))
+    return (piece.v_start / max(float(lin[0]), 1e-12), piece.v_end / max(float(lin[1]), 1e-12))
+
+
+def expected_cap(piece: TimedPiece) -> float:
+    """The convex-hull cap of φ_m on a curve piece (§7.2)."""
+    geometry = piece.geometry
+    assert isinstance(geometry, CurveGeometry)
+    turn = float(np.max(np.abs(reference_rate_table(geometry)[2])))
+    speed_cap = HILARE2.v_max / geometry.piece.curve.speed_bound()
+    return min(speed_cap, HILARE2.w_max / turn) if turn > 1e-12 else speed_cap
+
+
+def test_the_refinement_brackets_a_change_of_feasibility() -> None:
+    """Below the cap, the rate found is feasible and a rate within RATE_TOLERANCE above it is
+    not (the bisection's guarantee), from rest and from a speed, for the three laws."""
+    rng = np.random.default_rng(19)
+    bracketed = 0
+    for curve in random_curves(20, 30):
+        for law in TimingLaw:
+            options = TimingOptions(law=law)
+            v_start = float(rng.uniform(0.0, 0.25)) if rng.uniform() < 0.6 else 0.0
+            geometry = CurveGeometry(curve)
+            try:
+                piece = parameterize(geometry, v_start, 0.0, HILARE2, options)
+            except InfeasibleTimingError:
+                continue
+            assert_within_limits(piece, HILARE2)
+            if piece.phi_max >= expected_cap(piece):
+                continue
+            phi_i, phi_f = end_rates(piece)
+            table = reference_rate_table(geometry)
+            above = piece.phi_max * (1 + SEARCH_GAP)
+            try:
+                faster: Optional[TimeLaw] = law_of(options, phi_i, phi_f, above)
+            except InfeasibleTimingError:
+                faster = None
+            assert faster is None or not reference_within(
+                TimedPiece(geometry, faster, v_start, 0.0, above), table, HILARE2)
+            bracketed += 1
+    assert bracketed > 20
+
+
+def test_max_end_speed_reaches_a_timing_within_the_limits() -> None:
     rng = np.random.default_rng(10)
+    reached = 0
     for curve in list(random_curves(15, 12)):
         v_start = float(rng.uniform(0.0, 0.25))
         options = TimingOptions()
         top = max_end_speed(CurveGeometry(curve), v_start, HILARE2, options)
-        # the reference reaches the same end speed, and the law respects the limits
         if top > 0.0:
-            ref = reference_parameterize(CurveGeometry(curve), v_start, top, HILARE2, options)
             mine = parameterize(CurveGeometry(curve), v_start, top, HILARE2, options)
-            assert law_key(mine) == law_key(ref)
-            profile = mine.profile(2001)
-            assert np.max(np.abs(profile.v)) <= HILARE2.v_max * (1 + 1e-6)
-            assert np.max(np.abs(profile.w)) <= HILARE2.w_max * (1 + 1e-3)
+            assert_within_limits(mine, HILARE2)
+            # the reference bisection finds that end speed feasible too, at the same rate
+            ref = reference_parameterize(CurveGeometry(curve), v_start, top, HILARE2, options)
+            assert mine.phi_max == pytest.approx(ref.phi_max, rel=SEARCH_GAP, abs=0.0)
+            reached += 1
+    assert reached > 5
 
 
 def test_the_controller_run_is_unchanged_on_the_t73_path() -> None:
     """Every commit of the T7.3 path, from rest to the end (look-ahead, cuts, stop
-    continuations, the cusp): durations and end speeds measured before the fast paths."""
+    continuations, the cusp): durations and end speeds measured before the fast paths, with
+    the bisection of φ_m. The secant search stops elsewhere within its tolerance: the same
+    commits, the durations within 3·RATE_TOLERANCE (the rate's and the end speed's share),
+    the end speeds within max_end_speed's resolution RATE_TOLERANCE·v_m."""
     cur = np.zeros(3)
     path = []
     for kind, length in [(PieceKind.STRAIGHT, 3.0), (PieceKind.LEFT, math.pi / 2),
@@ -372,7 +464,8 @@ def test_the_controller_run_is_unchanged_on_the_t73_path() -> None:
         piece = PathPiece(kind, cur, length, 1.0 if kind is not PieceKind.STRAIGHT else math.inf)
         path.append(piece)
         cur = piece.end
-    controller = ExecutionController(ControllerParams(KinematicLimits(0.5, 0.6, 1.0, 0.6)))
+    controller = ExecutionController(ControllerParams(KinematicLimits(T73_V_MAX, 0.6, 1.0,
+                                                                      0.6)))
     got: list[object] = []
     for _ in range(40):
         out = controller.step(path, controller.s_i)
@@ -381,8 +474,16 @@ def test_the_controller_run_is_unchanged_on_the_t73_path() -> None:
             break
         got.append(tuple((t.duration, t.v_end) for t in (*out.commit.nominal, *out.commit.stop)))
         path = advance_pieces(path, out.advance)
-    assert got == T73_COMMITS
+    assert len(got) == len(T73_COMMITS) and got[-1] == T73_COMMITS[-1]
+    for commit, recorded in zip(got[:-1], T73_COMMITS[:-1], strict=True):
+        assert isinstance(commit, tuple) and isinstance(recorded, tuple)
+        assert len(commit) == len(recorded)
+        for (duration, v_end), (duration_then, v_end_then) in zip(commit, recorded, strict=True):
+            assert duration == pytest.approx(duration_then, rel=3 * RATE_TOLERANCE, abs=0.0)
+            assert v_end == pytest.approx(v_end_then, rel=0.0, abs=RATE_TOLERANCE * T73_V_MAX)
 
+
+T73_V_MAX = 0.5
 
 T73_COMMITS: list[object] = [
     ((1.0497762342940251, 0.3475967724801228), (0.7503834384541744, 0.0)),
