@@ -13,6 +13,11 @@ For equal overlapping segments offset by ``h``, (1) reads ``h ≤ 2 ε_s``; for 
 a gap ``g``, (2) reads ``g ≤ ε_d``. Points match by distance (proposal: a real point also counts
 as known when it lies within the tolerance of a virtual segment, because real and virtual
 segmentations need not split the same echoes the same way).
+
+:func:`classify` runs every cycle on every perceived obstacle against every virtual segment
+(5-10 segments and ~30 points against ~30 virtual segments): its pair loops are compiled
+(numba, eager signatures, cached in ``__pycache__``) and stop at a row's first match; the
+numpy functions of the same tests stay the reference (tests compare both).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import FloatArray
@@ -109,6 +115,57 @@ def points_near_segments(points: FloatArray, segments: FloatArray, tol: float) -
     return np.asarray((dx * dx + dy * dy <= tol * tol).any(axis=1))
 
 
+@njit("boolean[:](float64[:, ::1], float64[:, ::1], float64, float64, float64)", cache=True)
+def _segments_matching(
+    real: FloatArray, virtual: FloatArray, eps_s: float, eps_d: float, cos_theta: float
+) -> BoolArray:  # pragma: no cover (compiled; equal to segment_match_matrix(...).any(axis=1))
+    # the expressions of segment_match_matrix, pair by pair, in the same order
+    n, k = real.shape[0], virtual.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        sx, sy = real[i, 2] - real[i, 0], real[i, 3] - real[i, 1]
+        len_s = math.sqrt(sx * sx + sy * sy)
+        for j in range(k):
+            vx, vy = virtual[j, 2] - virtual[j, 0], virtual[j, 3] - virtual[j, 1]
+            dot = sx * vx + sy * vy
+            first, second = (2, 0) if dot < 0.0 else (0, 2)   # reorient s_v: s · s_v ≥ 0
+            d1x, d1y = virtual[j, first] - real[i, 0], virtual[j, first + 1] - real[i, 1]
+            d2x, d2y = virtual[j, second] - real[i, 2], virtual[j, second + 1] - real[i, 3]
+            len_v = math.sqrt(vx * vx + vy * vy)
+            twice_area = abs(sx * d1y - sy * d1x) + abs(vx * d2y - vy * d2x)
+            if not twice_area <= (2.0 * eps_s) * (len_v + len_s):
+                continue
+            gap = math.sqrt(d1x * d1x + d1y * d1y) + math.sqrt(d2x * d2x + d2y * d2y)
+            if gap <= len_v + len_s + 2.0 * eps_d and abs(dot) >= cos_theta * len_s * len_v:
+                out[i] = True
+                break
+    return out
+
+
+@njit("boolean[:](float64[:, ::1], float64[:, ::1], float64)", cache=True)
+def _points_near(
+    points: FloatArray, segments: FloatArray, tol: float
+) -> BoolArray:  # pragma: no cover (compiled; equal to points_near_segments)
+    # the expressions of points_near_segments, pair by pair, in the same order
+    m, k = points.shape[0], segments.shape[0]
+    out = np.zeros(m, dtype=np.bool_)
+    tol2 = tol * tol
+    for i in range(m):
+        px, py = points[i, 0], points[i, 1]
+        for j in range(k):
+            ax, ay = segments[j, 0], segments[j, 1]
+            ex, ey = segments[j, 2] - ax, segments[j, 3] - ay
+            length2 = max(ex * ex + ey * ey, 1e-300)
+            rx, ry = px - ax, py - ay
+            t = (rx * ex + ry * ey) / length2
+            t = min(max(t, 0.0), 1.0)
+            dx, dy = rx - t * ex, ry - t * ey
+            if dx * dx + dy * dy <= tol2:
+                out[i] = True
+                break
+    return out
+
+
 def classify(
     obstacles: ObstacleSet,
     virtual_segments: ArrayLike,
@@ -127,13 +184,13 @@ def classify(
         vs = vs[np.isfinite(vs).all(axis=1)]
     if not np.isfinite(vp).all():
         vp = vp[np.isfinite(vp).all(axis=1)]
-    seg_known = np.asarray(
-        segment_match_matrix(
-            obstacles.segments, vs, params.eps_s, params.eps_d, params.eps_theta
-        ).any(axis=1)
+    vs = np.ascontiguousarray(vs, dtype=np.float64)
+    seg_known = _segments_matching(
+        np.ascontiguousarray(obstacles.segments, dtype=np.float64), vs, params.eps_s,
+        params.eps_d, math.cos(params.eps_theta),
     )
     pts = obstacles.points
-    pt_known = points_near_segments(pts, vs, params.eps_p)
+    pt_known = _points_near(np.ascontiguousarray(pts, dtype=np.float64), vs, params.eps_p)
     if vp.shape[0]:
         pt_known |= match_points(pts, vp, params.eps_p)
     return obstacles.with_known(seg_known, pt_known)

@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from hilare_avoid.matching import classify, match_points, match_segments, segment_match_matrix
+from hilare_avoid.matching import (
+    classify,
+    match_points,
+    match_segments,
+    points_near_segments,
+    segment_match_matrix,
+)
 from hilare_avoid.obstacles import ObstacleSet
 from hilare_avoid.params import AvoidParams
 
@@ -113,3 +119,32 @@ def test_the_match_matrix_is_fig_2_9_pair_by_pair() -> None:
     expected = [[_fig_2_9(r, v) for v in virtual.tolist()] for r in real.tolist()]
     np.testing.assert_array_equal(got, expected)
     assert 20 < got.sum() < got.size - 20          # both outcomes well sampled
+
+
+def test_classify_flags_equal_the_vectorised_tests() -> None:
+    # classify's compiled pair loops against the numpy functions of the same tests
+    params = AvoidParams()
+    rng = np.random.default_rng(19)
+    known_segments = known_points = 0
+    for _ in range(200):
+        n, m, k = (int(x) for x in rng.integers(0, 12, 3))
+        virtual = rng.uniform(-3.0, 3.0, (k, 4))
+        real = np.vstack([
+            rng.uniform(-3.0, 3.0, (n, 4)),
+            virtual[: n // 2] + rng.normal(0.0, 0.05, (min(n // 2, k), 4)),   # near copies
+        ])
+        points = np.vstack([
+            rng.uniform(-3.0, 3.0, (m, 2)),
+            virtual[: m // 2, :2] + rng.normal(0.0, 0.08, (min(m // 2, k), 2)),
+        ])
+        obstacles = ObstacleSet.from_arrays(real, points)
+        got = classify(obstacles, virtual, np.empty((0, 2)), params)
+        expected_segments = segment_match_matrix(
+            obstacles.segments, virtual, params.eps_s, params.eps_d, params.eps_theta
+        ).any(axis=1)
+        expected_points = points_near_segments(obstacles.points, virtual, params.eps_p)
+        np.testing.assert_array_equal(got.segment_known, expected_segments)
+        np.testing.assert_array_equal(got.point_known, expected_points)
+        known_segments += int(expected_segments.sum())
+        known_points += int(expected_points.sum())
+    assert known_segments > 50 and known_points > 50      # matches do occur in the sample
