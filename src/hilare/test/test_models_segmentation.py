@@ -438,3 +438,33 @@ def test_suspected_rebound_is_corrected_for_walls() -> None:
 
     off = segment_sonar_sides(ranges, POSES, params=SonarSegmentationParams(assume_walls=False))
     assert off["front"] is not None and not off["front"].rebound_corrected
+
+
+@pytest.mark.parametrize(("tip_x", "seed"), [(0.03, 1), (0.06, 2), (0.12, 3), (0.25, 4)])
+def test_a_jamb_tip_near_the_edge_of_the_field_stays_a_segment_end_or_a_point(
+    tip_x: float, seed: int
+) -> None:
+    # Sweep seed 26: a door jamb 0.6 m to the right, a few cm to 0.25 m ahead of the laser,
+    # seen by the last beams of the scan at grazing incidence; its tip must stay in the output
+    # (a segment end or a leftover point) as near as the nearest beam hit, not pulled back.
+    tip = np.array([tip_x, -0.6])
+    jamb = (tip[None], np.array([[tip_x, -2.6]]))
+    far_wall = (np.array([[4.0, -3.0]]), np.array([[4.0, 3.0]]))
+    starts, ends = np.vstack((jamb[0], far_wall[0])), np.vstack((jamb[1], far_wall[1]))
+    exact, hit = exact_cast(np.zeros(2), LASER_ANGLES, starts, ends)
+    jamb_beams = np.flatnonzero(hit == 0)
+    assert len(jamb_beams) >= 2
+    noisy = exact + np.random.default_rng(seed).normal(0.0, SIGMA, exact.shape)
+
+    result = segment_scan(LASER_ANGLES, noisy)
+
+    hits = exact[jamb_beams, None] * np.column_stack(
+        (np.cos(LASER_ANGLES[jamb_beams]), np.sin(LASER_ANGLES[jamb_beams])))
+    nearest_hit = float(np.min(np.hypot(*(hits - tip).T)))
+    kept = np.vstack((result.segments.reshape(-1, 2), result.points))
+    assert float(np.min(np.hypot(*(kept - tip).T))) <= nearest_hit + 3 * SIGMA
+    # no jamb beam is lost: each is in a segment or a point obstacle
+    in_segments = np.zeros(len(LASER_ANGLES), dtype=bool)
+    for first, last in result.beam_indices:
+        in_segments[first : last + 1] = True
+    assert np.all(in_segments[jamb_beams] | np.isin(jamb_beams, result.point_indices))
