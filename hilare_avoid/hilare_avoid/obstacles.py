@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import FloatArray, Pose2D
@@ -412,8 +413,8 @@ def segment_contact_candidates(
 
 
 SCALAR_SEGMENTS = 20
-"""Up to this many segments :func:`segment_geometry` loops in plain Python: a laser scan gives
-5-10, and per segment the scalar loop costs less than numpy's per-call overhead on (n, 6) arrays."""
+"""Up to this many segments :func:`hilare_avoid.command.free_travel` loops in plain Python: a
+laser scan gives 5-10, and per segment the loop costs less than numpy's per-call overhead."""
 
 
 def segment_geometry(
@@ -423,107 +424,109 @@ def segment_geometry(
     than ``horizon``, from one pass over the vertex pairs (the Avoid cycle's hot loop).
 
     The same numbers as :func:`segment_body_distances` and :func:`segment_contact_candidates`
-    (same formulas, same operation order); up to :data:`SCALAR_SEGMENTS` segments computed one
-    by one in floats, beyond that vectorised.
+    (same formulas, same operation order), from a compiled loop over the segments (numba,
+    eager signature, cached in ``__pycache__``): numpy's per-call overhead on (n, 6) arrays
+    cost 60-90 us for the 5-10 segments of a scan.
     """
-    n = segments.shape[0]
-    if n == 0:
-        empty = (np.empty(0), np.empty((0, 2)), np.empty((0, 2)))
-        return np.empty(0), np.empty((0, 2)), empty
-    if n > SCALAR_SEGMENTS:
-        c = _SegmentCandidates(front, back, half_width, segments)
-        d, normal = c.distances(front, back, half_width, segments)
-        return d, normal, c.candidates(segments, d < horizon)
-    return _scalar_segment_geometry(front, back, half_width, segments, horizon)
+    per_segment, per_candidate, count = _segment_geometry_kernel(
+        float(front), float(back), float(half_width),
+        np.ascontiguousarray(segments, dtype=np.float64), float(horizon),
+    )
+    candidates = per_candidate[:count]
+    return (
+        per_segment[:, 0],
+        per_segment[:, 1:],
+        (candidates[:, 0], candidates[:, 1:3], candidates[:, 3:]),
+    )
 
 
-def _scalar_segment_geometry(
+@njit(
+    "Tuple((float64[:, ::1], float64[:, ::1], int64))"
+    "(float64, float64, float64, float64[:, ::1], float64)",
+    cache=True,
+)
+def _segment_geometry_kernel(
     front: float, back: float, half_width: float, segments: FloatArray, horizon: float
-) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
-    # The float twin of _SegmentCandidates (distances, then candidates of the rows within
+) -> tuple[FloatArray, FloatArray, int]:  # pragma: no cover (compiled)
+    # The loop twin of _SegmentCandidates (distances, then candidates of the rows within
     # ``horizon``): each expression is the numpy one, in the same order, so results agree.
-    # Unrolled over the four corners (front-left, back-left, back-right, front-right): this
-    # loop is most of an Avoid cycle's geometry.
+    # Rows: per segment (d, normal x, y); per candidate (gap, normal x, y, body point x, y).
+    n = segments.shape[0]
+    per_segment = np.empty((n, 3))
+    per_candidate = np.empty((6 * n, 5))
+    count = 0
     lo_x, lo_y, hw = -back, -half_width, half_width
-    corner_points = (front, hw, lo_x, hw, lo_x, lo_y, front, lo_y)
-    dists: list[float] = []
-    normals: list[float] = []
-    gaps: list[float] = []
-    unit: list[float] = []
-    body: list[float] = []
-    sqrt = math.sqrt
-    for ax, ay, bx, by in segments.tolist():
+    corner_x = (front, lo_x, lo_x, front)     # front-left, back-left, back-right, front-right
+    corner_y = (hw, hw, lo_y, lo_y)
+    vx = np.empty(6)
+    vy = np.empty(6)
+    dist2 = np.empty(6)
+    body_x = np.empty(6)
+    body_y = np.empty(6)
+    for row in range(n):
+        ax, ay, bx, by = segments[row, 0], segments[row, 1], segments[row, 2], segments[row, 3]
         ex, ey = bx - ax, by - ay
         # the two segment ends against the box: clamped end − end
         cx = ax if ax > lo_x else lo_x
         cy = ay if ay > lo_y else lo_y
-        v0x = (cx if cx < front else front) - ax
-        v0y = (cy if cy < hw else hw) - ay
+        vx[0] = (cx if cx < front else front) - ax
+        vy[0] = (cy if cy < hw else hw) - ay
         cx = bx if bx > lo_x else lo_x
         cy = by if by > lo_y else lo_y
-        v1x = (cx if cx < front else front) - bx
-        v1y = (cy if cy < hw else hw) - by
+        vx[1] = (cx if cx < front else front) - bx
+        vy[1] = (cy if cy < hw else hw) - by
         # the four corners against the segment: corner − its projection a + t e
         length2 = ex * ex + ey * ey
-        r_front, r_back = front - ax, lo_x - ax
-        r_left, r_right = hw - ay, lo_y - ay
-        dot_front, dot_back = r_front * ex, r_back * ex
-        dot_left, dot_right = r_left * ey, r_right * ey
-        t = (dot_front + dot_left) / length2
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        w2x, w2y = r_front - t * ex, r_left - t * ey
-        t = (dot_back + dot_left) / length2
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        w3x, w3y = r_back - t * ex, r_left - t * ey
-        t = (dot_back + dot_right) / length2
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        w4x, w4y = r_back - t * ex, r_right - t * ey
-        t = (dot_front + dot_right) / length2
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        w5x, w5y = r_front - t * ex, r_right - t * ey
-        vx = (v0x, v1x, w2x, w3x, w4x, w5x)
-        vy = (v0y, v1y, w2y, w3y, w4y, w5y)
-        dist2 = (v0x * v0x + v0y * v0y, v1x * v1x + v1y * v1y, w2x * w2x + w2y * w2y,
-                 w3x * w3x + w3y * w3y, w4x * w4x + w4y * w4y, w5x * w5x + w5y * w5y)
-        # separating axis test: x extent, y extent, then corners on both sides of the line
+        cross_lo, cross_hi = np.inf, -np.inf
+        for c in range(4):
+            rx, ry = corner_x[c] - ax, corner_y[c] - ay
+            t = (rx * ex + ry * ey) / length2
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            vx[2 + c] = rx - t * ex
+            vy[2 + c] = ry - t * ey
+            cross = ex * ry - ey * rx
+            cross_lo = min(cross_lo, cross)
+            cross_hi = max(cross_hi, cross)
+        best = 0
+        for i in range(6):
+            dist2[i] = vx[i] * vx[i] + vy[i] * vy[i]
+            if dist2[i] < dist2[best]:
+                best = i
+        # separating axis test: x extent, y extent, corners on both sides of the segment's line
         touching = (
-            (ax if ax < bx else bx) <= front
-            and (ax if ax > bx else bx) >= lo_x
-            and (ay if ay < by else by) <= hw
-            and (ay if ay > by else by) >= lo_y
+            min(ax, bx) <= front and max(ax, bx) >= lo_x
+            and min(ay, by) <= hw and max(ay, by) >= lo_y
+            and cross_lo <= 0.0 and cross_hi >= 0.0
         )
-        if touching:
-            crosses = (ex * r_left - ey * r_front, ex * r_left - ey * r_back,
-                       ex * r_right - ey * r_back, ex * r_right - ey * r_front)
-            touching = min(crosses) <= 0.0 and max(crosses) >= 0.0
         if touching:
             d = 0.0
             # the segment's unit normal, on the side of the axle midpoint (−a · n ≥ 0)
-            length = sqrt(length2)
+            length = math.sqrt(length2)
             sx, sy = -ey / length, ex / length
             side = 1.0 if -(ax * sx + ay * sy) >= 0.0 else -1.0
-            normals += (side * sx, side * sy)
+            per_segment[row, 1] = side * sx
+            per_segment[row, 2] = side * sy
         else:
-            best = dist2.index(min(dist2))
-            d = sqrt(dist2[best])
+            d = math.sqrt(dist2[best])
             safe = d if d > 0.0 else 1.0
-            normals += (vx[best] / safe, vy[best] / safe)
-        dists.append(d)
-        if d < horizon:
-            for i in range(6):
-                g = sqrt(dist2[i])
-                gaps.append(g)
-                if g > 0.0:
-                    unit += (vx[i] / g, vy[i] / g)
-                else:
-                    unit += (0.0, 0.0)
-            body += (ax + v0x, ay + v0y, bx + v1x, by + v1y)
-            body += corner_points
-    return (
-        np.array(dists),
-        np.array(normals).reshape(-1, 2),
-        (np.array(gaps), np.array(unit).reshape(-1, 2), np.array(body).reshape(-1, 2)),
-    )
+            per_segment[row, 1] = vx[best] / safe
+            per_segment[row, 2] = vy[best] / safe
+        per_segment[row, 0] = d
+        if d >= horizon:
+            continue
+        body_x[0], body_y[0] = ax + vx[0], ay + vy[0]
+        body_x[1], body_y[1] = bx + vx[1], by + vy[1]
+        for c in range(4):
+            body_x[2 + c], body_y[2 + c] = corner_x[c], corner_y[c]
+        for i in range(6):
+            g = math.sqrt(dist2[i])
+            per_candidate[count, 0] = g
+            per_candidate[count, 1] = vx[i] / g if g > 0.0 else 0.0
+            per_candidate[count, 2] = vy[i] / g if g > 0.0 else 0.0
+            per_candidate[count, 3] = body_x[i]
+            per_candidate[count, 4] = body_y[i]
+            count += 1
+    return per_segment, per_candidate, count
 
 
 def body_distances(
