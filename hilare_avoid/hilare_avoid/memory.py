@@ -47,47 +47,62 @@ def _bearing_gap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.abs(np.remainder(a - b + math.pi, 2.0 * math.pi) - math.pi)
 
 
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """z of the 2-D cross product, broadcast."""
+    return np.asarray(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0])
+
+
+def _rays_cross(rays: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """(P,) whether any of ``segments`` (K, 4) crosses each ray from the origin to ``rays``
+    (P, 2)."""
+    a, d = segments[:, :2], segments[:, 2:] - segments[:, :2]
+    den = _cross(rays[:, None, :], d[None, :, :])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = _cross(a[None, :, :], d[None, :, :]) / den  # along the ray, 0..1
+        u = _cross(a[None, :, :], rays[:, None, :]) / den  # along the segment, 0..1
+    crossed = (np.abs(den) > 1e-12) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
+    return np.asarray(crossed.any(axis=1))
+
+
 def seen_free(cells: np.ndarray, segments: np.ndarray, points: np.ndarray,
               reach: float, margin: float = FREE_MARGIN) -> np.ndarray:
     """Which ``cells`` (P, 2) an acquisition shows free, all in the laser's frame (x ahead).
 
-    A cell is seen free when its bearing window (half-width ``atan(margin / r)`` at its range
-    ``r``) lies inside the 180° field ahead of the laser, ``r <= reach``, and nothing of the
+    A cell at range ``r`` is seen free when its bearing window (half-width ``atan(margin /
+    r)``) lies inside the 180° field ahead of the laser, ``r <= reach``, and nothing of the
     acquisition (``segments`` (K, 4), ``points`` (M, 2)) lies in that window nearer than
-    ``r + margin``: no segment crosses the ray to ``r + margin`` and no sampled hit (the
-    segments every ``CELL``, their ends, the points) is in the window that near. Grazing beams
-    at the field's edge and occluded cells are not seen free.
+    ``r + margin``: no point or segment end in it that near, and no segment across its middle
+    or edge rays to ``r + margin``. Grazing beams at the field's edge and occluded cells are
+    not seen free.
     """
     cells = cells.reshape(-1, 2)
     r = np.hypot(cells[:, 0], cells[:, 1])
     bearing = np.arctan2(cells[:, 1], cells[:, 0])
     window = np.arctan2(margin, r)
     free = (np.abs(bearing) + window <= 0.5 * math.pi) & (r <= reach)
-    if not free.any():
+    candidates = np.flatnonzero(free)
+    if not len(candidates):
         return free
+    r, bearing, window = r[candidates], bearing[candidates], window[candidates]
+    reach_out = r + margin
     segments = segments.reshape(-1, 4)
-    hits = _sample(segments, points, CELL)
+    hits = np.concatenate([points.reshape(-1, 2), segments.reshape(-1, 2)])
+    hit_r = np.hypot(hits[:, 0], hits[:, 1])
+    hits, hit_r = hits[hit_r < reach_out.max()], hit_r[hit_r < reach_out.max()]
+    blocked = np.zeros(len(candidates), dtype=bool)
     if len(hits):
-        hit_r = np.hypot(hits[:, 0], hits[:, 1])
         hit_bearing = np.arctan2(hits[:, 1], hits[:, 0])
-        near = (_bearing_gap(bearing[:, None], hit_bearing[None, :]) <= window[:, None]) & (
-            hit_r[None, :] < (r + margin)[:, None])
-        free &= ~near.any(axis=1)
-    if len(segments) and free.any():
-        # a segment across the ray from the laser to r + margin (long walls between samples)
-        ends = cells * ((r + margin) / np.maximum(r, 1e-9))[:, None]
-        a, b = segments[:, :2], segments[:, 2:]
-        d = b - a
-
-        def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-            return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-        den = cross(ends[:, None, :], d[None, :, :])  # ray direction × segment direction
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = cross(a[None, :, :], d[None, :, :]) / den  # along the ray, 0..1
-            u = cross(a[None, :, :], ends[:, None, :]) / den  # along the segment, 0..1
-        crossed = (np.abs(den) > 1e-12) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
-        free &= ~crossed.any(axis=1)
+        blocked = np.any((_bearing_gap(bearing[:, None], hit_bearing[None, :])
+                          <= window[:, None]) & (hit_r[None, :] < reach_out[:, None]), axis=1)
+    if len(segments):
+        for side in (0.0, -1.0, 1.0):  # a segment across the window, ends outside it
+            open_ = ~blocked
+            if not open_.any():
+                break
+            phi = bearing[open_] + side * window[open_]
+            rays = reach_out[open_, None] * np.column_stack((np.cos(phi), np.sin(phi)))
+            blocked[np.flatnonzero(open_)] = _rays_cross(rays, segments)
+    free[candidates] = ~blocked
     return free
 
 
