@@ -6,6 +6,9 @@
     controller_period: 0.1       # execution controller (§7.3) [s]
     profile: hilare2
     metric: reeds_shepp          # reeds_shepp (§6.2, virtual radius) or diff_drive (§6.1)
+    # diff_drive is Hilare2's own (no minimum turning radius): in the randomised sweep it
+    # passes doors Reeds-Shepp refuses (hilare_sim/sweep.py, mode band_dd); the default stays
+    # until the scenarios, tests and benchmarks that assume Reeds-Shepp name it.
     turning_radius: 0.4          # [m] our choice: Hilare2 follows any curvature
     influence_distance: 1.5      # d_c [m]
     contraction_gain: 0.5        # K_c (digest §6)
