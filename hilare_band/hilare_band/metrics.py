@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import FloatArray
 from hilare.models.robot import RobotProfile
-from hilare_band import reeds_shepp
+from hilare_band import reeds_shepp, rs_kernels
 from hilare_band.obstacles import (
     Clearance,
     ObstacleSet,
@@ -502,6 +502,47 @@ class ReedsSheppMetric:
     def free_radius(self, configs: ArrayLike, prepared: ObstacleSet) -> Clearance:
         """``d^O_cs`` (§6.3) of each configuration against the (grown) obstacle segments.
 
+        The screening and the exact search of :meth:`free_radius_numpy` (the reference) in
+        one compiled loop (:func:`rs_kernels.free_radius_search`); the gradient as there.
+        """
+        cfg = np.ascontiguousarray(np.atleast_2d(np.asarray(configs, dtype=np.float64))[:, :3])
+        n = cfg.shape[0]
+        r = self.turning_radius
+        radius = np.full(n, self.max_radius)
+        grad = np.zeros((n, 3))
+        witness = np.full((n, 2), np.nan)
+        if len(prepared) > 0:
+            starts = np.ascontiguousarray(prepared.starts, dtype=np.float64)
+            ends = np.ascontiguousarray(prepared.ends, dtype=np.float64)
+            segment = np.empty(n, dtype=np.int64)
+            best = np.empty(n, dtype=np.int64)
+            rs_kernels.free_radius_search(cfg, starts, ends, r, float(self.max_radius),
+                                          NEAREST_FOR_BOUND, reeds_shepp.SAFEGUARD_SAMPLES,
+                                          radius, witness, segment, best)
+            who = np.flatnonzero(segment >= 0)
+            if who.size:
+                grad[who] = reeds_shepp.segment_gradient(
+                    cfg[who], starts[segment[who]], ends[segment[who]], witness[who],
+                    reeds_shepp.KINKS[best[who]], r,
+                )
+        return self._collisions(cfg, prepared, radius, grad, witness)
+
+    def _collisions(self, cfg: FloatArray, prepared: ObstacleSet, radius: FloatArray,
+                    grad: FloatArray, witness: FloatArray) -> Clearance:
+        """The clearance, zero (and the way out as gradient) inside a solid obstacle."""
+        n = cfg.shape[0]
+        inside = prepared.inside_solid(cfg[:, :2]) if prepared.solids else np.zeros(n, bool)
+        colliding = inside | (radius <= 0.0)
+        if np.any(inside):
+            # inside a grown obstacle: leave it along the nearest edge (Euclidean way out)
+            out = point_clearance(cfg[inside, :2], prepared)
+            grad[inside] = out.gradient
+        radius = np.where(colliding, 0.0, radius)
+        return Clearance(radius, grad, colliding, witness)
+
+    def free_radius_numpy(self, configs: ArrayLike, prepared: ObstacleSet) -> Clearance:
+        """:meth:`free_radius` by numpy array operations (the reference of the kernel).
+
         Segments farther (in the Euclidean sense, a lower bound of ``d_cp``) than the best
         upper bound found at the Euclidean closest points are skipped; the rest go through the
         exact candidate search of :func:`reeds_shepp.segment_distance`. The gradient is that of
@@ -524,13 +565,13 @@ class ReedsSheppMetric:
             cos_t, sin_t = np.cos(cfg[:, 2])[:, None], np.sin(cfg[:, 2])[:, None]
             dx = closest_x[rows_n, nearest] - cfg[:, 0:1]
             dy = closest_y[rows_n, nearest] - cfg[:, 1:2]
-            upper = reeds_shepp.point_distance_length(
+            upper = reeds_shepp.point_distance_length_numpy(
                 cos_t * dx + sin_t * dy, -sin_t * dx + cos_t * dy, r
             ).min(axis=1)
             bound = np.minimum(upper, self.max_radius)
             rows, cols = np.nonzero(euclid <= bound[:, None] + 1e-12)
             if rows.size:
-                lengths, points, kinks = reeds_shepp.segment_distance_detailed(
+                lengths, points, kinks = reeds_shepp.segment_distance_detailed_numpy(
                     cfg[rows], prepared.starts[cols], prepared.ends[cols], r
                 )
                 order = np.lexsort((lengths, rows))
@@ -547,14 +588,7 @@ class ReedsSheppMetric:
                         cfg[who], prepared.starts[cols[pick]], prepared.ends[cols[pick]],
                         witness[who], kinks[pick], r,
                     )
-        inside = prepared.inside_solid(cfg[:, :2]) if prepared.solids else np.zeros(n, bool)
-        colliding = inside | (radius <= 0.0)
-        if np.any(inside):
-            # inside a grown obstacle: leave it along the nearest edge (Euclidean way out)
-            out = point_clearance(cfg[inside, :2], prepared)
-            grad[inside] = out.gradient
-        radius = np.where(colliding, 0.0, radius)
-        return Clearance(radius, grad, colliding, witness)
+        return self._collisions(cfg, prepared, radius, grad, witness)
 
 
 def _nearest_columns(values: FloatArray, count: int) -> NDArray[np.intp]:

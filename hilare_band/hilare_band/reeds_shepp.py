@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import FloatArray
+from hilare_band import rs_kernels
 from hilare_band.pieces import PathPiece, PieceKind, merge_pieces
 
 PI = math.pi
@@ -434,8 +435,29 @@ def _pairs(p: ArrayLike, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
     return pa.reshape(-1, 3), qa.reshape(-1, 3)
 
 
+def _kernel_pairs(p: ArrayLike, q: ArrayLike, radius: float) -> tuple[FloatArray, FloatArray]:
+    """The pairs as the kernels take them: (N, 3) float64, C-contiguous."""
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"turning radius must be > 0, got {radius!r}")
+    pa, qa = _pairs(p, q)
+    return np.ascontiguousarray(pa), np.ascontiguousarray(qa)
+
+
 def shortest_paths(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths:
-    """The shortest Reeds–Shepp paths from each ``p`` to each ``q`` ((N, 3) or (3,) each)."""
+    """The shortest Reeds–Shepp paths from each ``p`` to each ``q`` ((N, 3) or (3,) each).
+
+    Compiled (:func:`rs_kernels.rs_shortest_paths`); :func:`shortest_paths_numpy` is the
+    reference."""
+    pa, qa = _kernel_pairs(p, q, radius)
+    n = pa.shape[0]
+    length, word, segments = np.empty(n), np.empty(n, dtype=np.int64), np.empty((n, 5))
+    rs_kernels.rs_shortest_paths(pa, qa, float(radius), _WORDS, _SOURCES, _SIGNS, length, word,
+                                 segments)
+    return ReedsSheppPaths(length=length, word=word, segments=segments, radius=radius)
+
+
+def shortest_paths_numpy(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths:
+    """:func:`shortest_paths` by numpy array operations (the reference of the kernel)."""
     if not (math.isfinite(radius) and radius > 0.0):
         raise ValueError(f"turning radius must be > 0, got {radius!r}")
     pa, qa = _pairs(p, q)
@@ -452,7 +474,16 @@ def shortest_paths(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths
 
 
 def distance(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
-    """``d_cc(p, q)``: shortest Reeds–Shepp length [m] for each pair (§6.2)."""
+    """``d_cc(p, q)``: shortest Reeds–Shepp length [m] for each pair (§6.2); compiled
+    (:func:`rs_kernels.rs_distance`), :func:`distance_numpy` is the reference."""
+    pa, qa = _kernel_pairs(p, q, radius)
+    out = np.empty(pa.shape[0])
+    rs_kernels.rs_distance(pa, qa, float(radius), out)
+    return out
+
+
+def distance_numpy(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
+    """:func:`distance` by numpy array operations (the reference of the kernel)."""
     if not (math.isfinite(radius) and radius > 0.0):
         raise ValueError(f"turning radius must be > 0, got {radius!r}")
     pa, qa = _pairs(p, q)
@@ -487,7 +518,20 @@ def interpolate(p: ArrayLike, paths: ReedsSheppPaths, fraction: ArrayLike) -> Fl
     """Configurations (N, 3) at ``fraction`` ∈ [0, 1] of the length of each path from ``p``.
 
     This is ``p_[p,q](s)`` of the thesis (§6.3, parameterisation by normalised arc length).
+    Compiled (:func:`rs_kernels.rs_interpolate`); :func:`interpolate_numpy` is the reference.
     """
+    pa = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)).reshape(-1, 3))
+    frac = np.broadcast_to(np.asarray(fraction, dtype=np.float64), paths.length.shape)
+    remaining = np.ascontiguousarray(np.clip(frac, 0.0, 1.0) * paths.length / paths.radius)
+    out = np.empty((pa.shape[0], 3))
+    rs_kernels.rs_interpolate(pa, _WORD_TABLE[paths.word],
+                              np.ascontiguousarray(paths.segments, dtype=np.float64), remaining,
+                              float(paths.radius), out)
+    return out
+
+
+def interpolate_numpy(p: ArrayLike, paths: ReedsSheppPaths, fraction: ArrayLike) -> FloatArray:
+    """:func:`interpolate` by numpy array operations (the reference of the kernel)."""
     pa = np.atleast_2d(np.asarray(p, dtype=np.float64)).reshape(-1, 3)
     frac = np.broadcast_to(np.asarray(fraction, dtype=np.float64), paths.length.shape)
     remaining = np.clip(frac, 0.0, 1.0) * paths.length / paths.radius
@@ -643,13 +687,29 @@ def _dcp_length_first_quadrant(x: FloatArray, y: FloatArray, radius: float) -> F
 def point_distance_length(
     px: FloatArray, py: FloatArray, radius: float
 ) -> FloatArray:
-    """``d_cp`` for points already in the robot frame (any shape); the length only."""
+    """``d_cp`` for points already in the robot frame (any shape); the length only.
+
+    Compiled (:func:`rs_kernels.point_lengths`); :func:`point_distance_length_numpy` is the
+    reference."""
+    bx, by = np.broadcast_arrays(np.asarray(px, dtype=np.float64),
+                                 np.asarray(py, dtype=np.float64))
+    out = np.empty(bx.shape)
+    rs_kernels.point_lengths(np.ascontiguousarray(bx).reshape(-1),
+                             np.ascontiguousarray(by).reshape(-1), float(radius),
+                             out.reshape(-1))
+    return out
+
+
+def point_distance_length_numpy(px: FloatArray, py: FloatArray, radius: float) -> FloatArray:
+    """:func:`point_distance_length` by numpy array operations (the reference)."""
     return _dcp_length_first_quadrant(np.abs(px), np.abs(py), radius)
 
 
 # -- configuration to segment -----------------------------------------------------------------
 
 _SAFEGUARD_SAMPLES = np.linspace(0.1, 0.9, 5)
+SAFEGUARD_SAMPLES = _SAFEGUARD_SAMPLES
+"""The fractions of a segment always among its candidates (a safeguard of the search)."""
 
 
 def _line_circle(
@@ -850,6 +910,8 @@ def _kink_candidates() -> NDArray[np.int64]:
 
 
 _KINKS = _kink_candidates()
+KINKS = _KINKS
+"""The ``KINK_*`` kind of each candidate of :func:`segment_candidates`."""
 
 
 def segment_distance(
@@ -860,13 +922,39 @@ def segment_distance(
     return lengths, closest
 
 
+def _kernel_segment_pairs(
+    configs: ArrayLike, starts: ArrayLike, ends: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    c = np.atleast_2d(np.asarray(configs, dtype=np.float64))
+    s = np.atleast_2d(np.asarray(starts, dtype=np.float64))
+    t = np.atleast_2d(np.asarray(ends, dtype=np.float64))
+    k = max(c.shape[0], s.shape[0])
+    return (np.ascontiguousarray(np.broadcast_to(c[:, :3], (k, 3))),
+            np.ascontiguousarray(np.broadcast_to(s[:, :2], (k, 2))),
+            np.ascontiguousarray(np.broadcast_to(t[:, :2], (k, 2))))
+
+
 def segment_distance_detailed(
     configs: ArrayLike, starts: ArrayLike, ends: ArrayLike, radius: float
 ) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
     """:func:`segment_distance` plus (K,) the kink kind of each closest point (``KINK_*``).
 
     On a kink Danskin's rule does not give the gradient of d_cs; see :func:`segment_gradient`.
+    Compiled (:func:`rs_kernels.segment_distances`); :func:`segment_distance_detailed_numpy`
+    is the reference.
     """
+    c, s, t = _kernel_segment_pairs(configs, starts, ends)
+    k = c.shape[0]
+    lengths, closest, best = np.empty(k), np.empty((k, 2)), np.empty(k, dtype=np.int64)
+    rs_kernels.segment_distances(c, s, t, float(radius), _SAFEGUARD_SAMPLES, lengths, closest,
+                                 best)
+    return lengths, closest, _KINKS[best]
+
+
+def segment_distance_detailed_numpy(
+    configs: ArrayLike, starts: ArrayLike, ends: ArrayLike, radius: float
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """:func:`segment_distance_detailed` by numpy array operations (the reference)."""
     c = np.atleast_2d(np.asarray(configs, dtype=np.float64))
     s = np.atleast_2d(np.asarray(starts, dtype=np.float64))
     t = np.atleast_2d(np.asarray(ends, dtype=np.float64))
@@ -892,7 +980,7 @@ def segment_distance_detailed(
     px = ax_c + lam_c * (bx[rows_c] - ax_c)
     py = ay_c + lam_c * (by[rows_c] - ay_c)
     lengths = np.full(lam.shape, np.inf)
-    lengths[rows_c, cols_c] = point_distance_length(px, py, radius)
+    lengths[rows_c, cols_c] = point_distance_length_numpy(px, py, radius)
     best = np.argmin(lengths, axis=1)
     rows = np.arange(k)
     lam_best = lam_safe[rows, best]
@@ -906,13 +994,18 @@ __all__ = [
     "PointDistance",
     "ReedsSheppPaths",
     "distance",
+    "distance_numpy",
     "interpolate",
+    "interpolate_numpy",
     "path_pieces",
     "point_distance",
     "point_distance_length",
+    "point_distance_length_numpy",
     "segment_candidates",
     "segment_distance",
     "segment_distance_detailed",
+    "segment_distance_detailed_numpy",
     "segment_gradient",
     "shortest_paths",
+    "shortest_paths_numpy",
 ]

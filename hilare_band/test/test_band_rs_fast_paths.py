@@ -32,6 +32,14 @@ from hilare_band.obstacles import (
 
 RADII = (0.5, 1.0, 2.3)
 
+
+def use_numpy_paths(patch: pytest.MonkeyPatch) -> None:
+    """The Reeds–Shepp metric on its numpy functions instead of the compiled kernels."""
+    for name in ("distance", "shortest_paths", "interpolate", "point_distance_length",
+                 "segment_distance_detailed"):
+        patch.setattr(rs, name, getattr(rs, f"{name}_numpy"))
+    patch.setattr(ReedsSheppMetric, "free_radius", ReedsSheppMetric.free_radius_numpy)
+
 # -- reference: the Reeds–Shepp code before the fast paths (fb18722) ----------------------------
 
 
@@ -454,10 +462,10 @@ def test_length_only_d_cp_matches_the_three_domain_form(radius: float) -> None:
     px[30:40], py[30:40] = radius * np.cos(t), radius + radius * np.sin(t)  # on C_L
     px[40:50], py[40:50] = math.sqrt(5.0) * radius * np.cos(t), -radius + math.sqrt(
         5.0) * radius * np.sin(t)  # on C_5
-    fast = rs.point_distance_length(px, py, radius)
+    fast = rs.point_distance_length_numpy(px, py, radius)
     assert fast.shape == px.shape
     assert np.array_equal(fast, _ref_point_distance_length(px, py, radius))
-    flat = rs.point_distance_length(px[0], py[0], radius)
+    flat = rs.point_distance_length_numpy(px[0], py[0], radius)
     assert np.array_equal(flat, _ref_point_distance_length(px[0], py[0], radius))
 
 
@@ -482,7 +490,7 @@ def test_segment_distance_matches_the_dense_evaluation(radius: float) -> None:
     rng = np.random.default_rng(23)
     configs = _configs(rng, 500)
     starts, ends = _segments_with_special_cases(rng, configs)
-    fast = rs.segment_distance_detailed(configs, starts, ends, radius)
+    fast = rs.segment_distance_detailed_numpy(configs, starts, ends, radius)
     ref = _ref_segment_distance_detailed(configs, starts, ends, radius)
     for got, want in zip(fast, ref, strict=True):
         assert np.array_equal(got, want)
@@ -495,8 +503,8 @@ def test_shared_formula_values_give_the_same_paths(radius: float) -> None:
     computed once equal the per-formula evaluation."""
     rng = np.random.default_rng(24)
     p, q = _pairs_with_special_cases(rng, 2000)
-    assert np.array_equal(rs.distance(p, q, radius), _ref_distance(p, q, radius))
-    fast, ref = rs.shortest_paths(p, q, radius), _ref_shortest_paths(p, q, radius)
+    assert np.array_equal(rs.distance_numpy(p, q, radius), _ref_distance(p, q, radius))
+    fast, ref = rs.shortest_paths_numpy(p, q, radius), _ref_shortest_paths(p, q, radius)
     assert np.array_equal(fast.length, ref.length)
     assert np.array_equal(fast.word, ref.word)
     assert np.array_equal(fast.segments, ref.segments)
@@ -528,8 +536,8 @@ def test_formulas_on_their_domains_give_the_same_paths(
     far_p, far_q = _configs(rng, 300, span=15.0), _configs(rng, 300, span=15.0)
     p = np.concatenate([p, band_p, shifted, far_p])
     q = np.concatenate([q, band_q, band_q, far_q])
-    assert np.array_equal(rs.distance(p, q, radius), _ref_distance(p, q, radius))
-    fast, ref = rs.shortest_paths(p, q, radius), _ref_shortest_paths(p, q, radius)
+    assert np.array_equal(rs.distance_numpy(p, q, radius), _ref_distance(p, q, radius))
+    fast, ref = rs.shortest_paths_numpy(p, q, radius), _ref_shortest_paths(p, q, radius)
     assert np.array_equal(fast.length, ref.length)
     assert np.array_equal(fast.word, ref.word)
     assert np.array_equal(fast.segments, ref.segments)
@@ -546,9 +554,9 @@ def test_interpolation_shares_the_heading_trigonometry(radius: float) -> None:
     form, at the ends, at cusps' fractions and in between."""
     rng = np.random.default_rng(27)
     p, q = _pairs_with_special_cases(rng, 1000)
-    paths = rs.shortest_paths(p, q, radius)
+    paths = rs.shortest_paths_numpy(p, q, radius)
     for fraction in (0.0, 1.0, rng.uniform(0.0, 1.0, 1000), rng.uniform(-0.5, 1.5, 1000)):
-        assert np.array_equal(rs.interpolate(p, paths, fraction),
+        assert np.array_equal(rs.interpolate_numpy(p, paths, fraction),
                               _ref_interpolate(p, paths, fraction))
 
 
@@ -668,17 +676,21 @@ def _run(band: BubbleBand, updates: int) -> list[tuple[Any, ...]]:
 def test_band_updates_equal_the_reference_code(
     monkeypatch: pytest.MonkeyPatch, bubbles: int, seed: int, width: float
 ) -> None:
-    """Updates of a band on the fast paths give, update after update, the centres, radii,
-    gradients, velocities, status and reports of the reference code (the previous solver,
-    d_cp and d_cs, every finite difference, barycentre paths solved afresh), through
-    insertions, deletions and refusals."""
-    fast = _run(_corridor_band(ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5),
-                               bubbles, seed, width), 40)
+    """Updates of a band on the numpy fast paths give, update after update, the centres,
+    radii, gradients, velocities, status and reports of the reference code (the previous
+    solver, d_cp and d_cs, every finite difference, barycentre paths solved afresh), through
+    insertions, deletions and refusals. (The compiled kernels: test_rs_kernels.py.)"""
     with monkeypatch.context() as patch:
+        use_numpy_paths(patch)
+        fast = _run(_corridor_band(ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5),
+                                   bubbles, seed, width), 40)
+    with monkeypatch.context() as patch:
+        use_numpy_paths(patch)
         patch.setattr(rs, "distance", _ref_distance)
         patch.setattr(rs, "shortest_paths", _ref_shortest_paths)
         patch.setattr(rs, "point_distance_length", _ref_point_distance_length)
-        patch.setattr(rs, "segment_distance_detailed", _ref_segment_distance_detailed)
+        patch.setattr(rs, "point_distance_length_numpy", _ref_point_distance_length)
+        patch.setattr(rs, "segment_distance_detailed_numpy", _ref_segment_distance_detailed)
         body = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5).body_radius
         ref = _run(_corridor_band(_AsBeforeReedsShepp(0.5, body_radius=body), bubbles, seed,
                                   width), 40)
@@ -726,7 +738,7 @@ def test_free_radius_bound_from_repeated_argmins_equals_the_argpartition_one(
     prepared = metric.prepare(obstacles)
     configs = _configs(rng, 400, span=6.0) + np.array([5.0, 5.0, 0.0])
     few = ObstacleSet.from_segments(starts[:3], starts[:3] + 1.0)  # fewer than four
-    fast = [metric.free_radius(configs, prepared), metric.free_radius(configs, few)]
+    fast = [metric.free_radius_numpy(configs, prepared), metric.free_radius_numpy(configs, few)]
 
     def by_argpartition(values: FloatArray, count: int) -> NDArray[np.intp]:
         m = values.shape[1]
@@ -735,7 +747,7 @@ def test_free_radius_bound_from_repeated_argmins_equals_the_argpartition_one(
         return np.argpartition(values, count - 1, axis=1)[:, :count]
 
     monkeypatch.setattr(metrics, "_nearest_columns", by_argpartition)
-    ref = [metric.free_radius(configs, prepared), metric.free_radius(configs, few)]
+    ref = [metric.free_radius_numpy(configs, prepared), metric.free_radius_numpy(configs, few)]
     for got, want in zip(fast, ref, strict=True):
         for name in ("distance", "gradient", "colliding", "witness"):
             assert np.array_equal(getattr(got, name), getattr(want, name), equal_nan=True)
@@ -809,11 +821,12 @@ def test_the_band_takes_its_adjacent_distances_from_the_last_safety_check(
     assert known_sizes[-1] == 0
 
 
-def test_free_radius_equals_the_reference_code() -> None:
+def test_free_radius_equals_the_reference_code(monkeypatch: pytest.MonkeyPatch) -> None:
     """d_cs of configurations among random obstacles (segments and polygons whose edges meet,
     configurations inside some), gradients, collision flags and witnesses: as computed
     before the repeated argmins and the x/y Euclidean distances; also with fewer segments
-    than the bound takes and with none."""
+    than the bound takes and with none (numpy paths on both sides)."""
+    use_numpy_paths(monkeypatch)
     rng = np.random.default_rng(33)
     metric = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5)
     polygons = [box(x, y, x + w, y + h) for x, y, w, h in
@@ -825,7 +838,7 @@ def test_free_radius_equals_the_reference_code() -> None:
     for prepared in (metric.prepare(obstacles),
                      ObstacleSet.from_segments(starts[:3], starts[:3] + 1.0),
                      ObstacleSet.from_segments(np.zeros((0, 2)), np.zeros((0, 2)))):
-        got, want = metric.free_radius(configs, prepared), _ref_free_radius(metric, configs,
-                                                                              prepared)
+        got = metric.free_radius_numpy(configs, prepared)
+        want = _ref_free_radius(metric, configs, prepared)
         for name in ("distance", "gradient", "colliding", "witness"):
             assert np.array_equal(getattr(got, name), getattr(want, name), equal_nan=True)
