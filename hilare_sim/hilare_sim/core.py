@@ -17,7 +17,12 @@ from typing import Optional
 import numpy as np
 
 from hilare.models import kinematics
-from hilare.models.collision import clearance, collides
+from hilare.models.collision import (
+    ClearanceCertificate,
+    clearance,
+    collides,
+    footprint_reach,
+)
 from hilare.models.geometry import Pose2D
 from hilare.models.kinematics import DiffDriveState, Odometry
 from hilare.models.robot import RobotProfile
@@ -117,6 +122,10 @@ class Simulator:
         self.sonar_active: Optional[list[int]] = None
         self.counters = SimCounters()
         self.in_collision = False
+        self._reach = footprint_reach(profile)
+        self._certificate: Optional[ClearanceCertificate] = None
+        """The last truth clearance, in a world without moving obstacles: steps that stay
+        within it skip the collision test (same answers: see ClearanceCertificate)."""
         self._cmd = (0.0, 0.0)
         self._cmd_time = -math.inf
         s = self.settings
@@ -162,7 +171,7 @@ class Simulator:
         v_cmd, w_cmd = (0.0, 0.0) if stale else self._cmd
         candidate = kinematics.step(self.state, v_cmd, w_cmd, dt, self.profile.limits)
         next_time = self.time + dt
-        collided = collides(self.profile, candidate.pose, self.world, next_time)
+        collided = self._collides(candidate.pose, next_time)
         if collided:
             if not self.in_collision:
                 self.counters.collisions += 1
@@ -170,8 +179,8 @@ class Simulator:
             self.state = DiffDriveState(self.state.pose, 0.0, 0.0)
         else:
             # one contact is one collision until the robot has backed off
-            if self.in_collision and not collides(
-                self.profile, candidate.pose, self.world, next_time, margin=COLLISION_RELEASE
+            if self.in_collision and not self._collides(
+                candidate.pose, next_time, margin=COLLISION_RELEASE
             ):
                 self.in_collision = False
             self.odometry.update(candidate.v, candidate.w, dt)
@@ -208,4 +217,13 @@ class Simulator:
 
     def clearance(self) -> float:
         """Footprint-to-obstacle distance now [m]."""
-        return clearance(self.profile, self.state.pose, self.world, self.time)
+        value = clearance(self.profile, self.state.pose, self.world, self.time)
+        if not self.world.moving:
+            self._certificate = ClearanceCertificate(self.state.pose, value, self._reach)
+        return value
+
+    def _collides(self, pose: Pose2D, t: float, margin: float = 0.0) -> bool:
+        certificate = self._certificate
+        if certificate is not None and certificate.proves_free(pose, margin):
+            return False
+        return collides(self.profile, pose, self.world, t, margin=margin)

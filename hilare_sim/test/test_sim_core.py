@@ -7,6 +7,12 @@ import math
 import numpy as np
 import pytest
 
+from hilare.models.collision import (
+    ClearanceCertificate,
+    clearance,
+    collides,
+    footprint_reach,
+)
 from hilare.models.geometry import Pose2D
 from hilare.models.robot import load_profile
 from hilare.models.world import World
@@ -124,3 +130,49 @@ def test_a_moving_obstacle_is_seen_by_the_laser_and_hits_a_robot_at_rest() -> No
     for _ in range(400):
         sim.step()
     assert sim.counters.collisions == 1 and sim.in_collision
+
+
+def _bumping_run(certified: bool) -> tuple[list[tuple[float, ...]], int]:
+    """Random commands for 40 s in the room, with collisions; the truth clearance is taken as
+    the simulator node takes it (every truth period)."""
+    sim = make(seed=4)
+    if not certified:  # the plain collision test at every step
+        sim._collides = lambda pose, t, margin=0.0: collides(  # type: ignore[method-assign]
+            sim.profile, pose, sim.world, t, margin=margin)
+    rng = np.random.default_rng(4)
+    states = []
+    for k in range(4000):
+        if k % 50 == 0:
+            command = (float(rng.uniform(-0.2, 0.45)), float(rng.uniform(-1.2, 1.2)))
+        sim.command(*command)
+        result = sim.step()
+        if result.truth_due:
+            sim.clearance()
+        s = sim.state
+        states.append((s.pose.x, s.pose.y, s.pose.theta, s.v, s.w, float(sim.in_collision)))
+    return states, sim.counters.collisions
+
+
+def test_steps_within_the_last_clearance_give_the_plain_collision_tests_run() -> None:
+    certified, collisions = _bumping_run(certified=True)
+    assert collisions >= 3  # the run does touch the walls and the box
+    assert (certified, collisions) == _bumping_run(certified=False)
+
+
+def test_a_clearance_certificate_proves_only_what_the_motion_keeps_free() -> None:
+    profile = load_profile("hilare2")
+    reach = footprint_reach(profile)
+    certificate = ClearanceCertificate(Pose2D(0.0, 0.0, 0.0), 0.10, reach)
+    assert certificate.proves_free(Pose2D(0.05, 0.0, 0.0))
+    assert not certificate.proves_free(Pose2D(0.05, 0.0, 0.0), margin=0.06)
+    assert not certificate.proves_free(Pose2D(0.0, 0.0, 0.11 / reach))  # turning sweeps too
+    assert certificate.proves_free(Pose2D(0.0, 0.0, 2.0 * math.pi))  # the same heading
+    room = World.from_dict(ROOM)
+    start = Pose2D(0.3, 0.0, 0.0)
+    near_box = ClearanceCertificate(start, clearance(profile, start, room), reach)
+    proven = []
+    for x in np.linspace(0.3, 1.2, 46):  # towards the box (faces at x = 1.3)
+        pose = Pose2D(float(x), 0.05, 0.1)
+        proven.append(near_box.proves_free(pose))
+        assert not (proven[-1] and collides(profile, pose, room))
+    assert any(proven) and not all(proven)

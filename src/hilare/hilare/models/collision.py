@@ -8,7 +8,9 @@ inside, so a footprint inside one collides; segments and polylines are thin wall
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
+import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
@@ -70,3 +72,36 @@ def collides(
     if moving:
         return bool(shapely.distance(fp, moving).min() <= margin)
     return False
+
+
+CERTIFICATE_SLACK = 1e-9
+"""[m] kept below a clearance certificate's bound, far above shapely's rounding of it."""
+
+
+def footprint_reach(profile: RobotProfile) -> float:
+    """Largest distance from ``base_link`` to a point of the footprint [m] (a vertex's)."""
+    fp = np.asarray(profile.footprint, dtype=np.float64)
+    return float(np.hypot(fp[:, 0], fp[:, 1]).max())
+
+
+@dataclass(frozen=True)
+class ClearanceCertificate:
+    """The footprint's clearance at one pose, as proof that nearby poses are free.
+
+    A point of the footprint moves by at most ``|Δp| + reach·|Δθ|`` between two poses, so
+    the footprint at ``pose`` stays farther than ``clearance`` minus that from every
+    obstacle that does not move. :meth:`proves_free` says so only when the difference exceeds
+    the margin (by :data:`CERTIFICATE_SLACK`): :func:`collides` would return False there, and
+    need not be asked.
+    """
+
+    pose: Pose2D
+    clearance: float
+    reach: float
+
+    def proves_free(self, pose: Pose2D, margin: float = 0.0) -> bool:
+        """Whether the footprint at ``pose`` is certainly farther than ``margin`` from
+        every static obstacle."""
+        turn = abs(math.remainder(pose.theta - self.pose.theta, 2.0 * math.pi))
+        shift = math.hypot(pose.x - self.pose.x, pose.y - self.pose.y) + self.reach * turn
+        return self.clearance - shift > margin + CERTIFICATE_SLACK
