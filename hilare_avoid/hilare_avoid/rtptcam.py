@@ -46,6 +46,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from numba import njit
 
 from hilare.models.geometry import FloatArray, Pose2D, wrap_angle
 from hilare.models.robot import RobotProfile
@@ -249,6 +250,44 @@ class TrajectoryBuffer:
         )
 
 
+def window_distances(
+    rows: FloatArray, x: float, y: float, theta: float, heading_weight: float
+) -> tuple[float, float]:
+    """(min |Δp|, min |Δp| + w_θ|Δθ|) from the pose to the chords of ``rows`` (≥ 2 buffer
+    rows): the numpy reference of the compiled loop :meth:`RtPtCam._track_distances` uses."""
+    chords = rows[:-1]
+    ax, ay = chords[:, 1], chords[:, 2]
+    ex, ey, length2 = chords[:, 7], chords[:, 8], chords[:, 9]
+    rx, ry = x - ax, y - ay
+    t = np.minimum(np.maximum((rx * ex + ry * ey) / length2, 0.0), 1.0)
+    dx, dy = rx - t * ex, ry - t * ey
+    dist = np.sqrt(dx * dx + dy * dy)
+    heading = np.abs(np.mod(theta - chords[:, 3] + math.pi, 2.0 * math.pi) - math.pi)
+    combined = dist + heading_weight * heading
+    return float(dist.min()), float(combined.min())
+
+
+@njit("UniTuple(float64, 2)(float64[:, ::1], float64, float64, float64, float64)", cache=True)
+def _window_distances(
+    rows: FloatArray, x: float, y: float, theta: float, heading_weight: float
+) -> tuple[float, float]:  # pragma: no cover (compiled; equal to window_distances)
+    # window_distances chord by chord, the same expressions in the same order
+    dist_min = np.inf
+    combined_min = np.inf
+    for i in range(rows.shape[0] - 1):
+        rx, ry = x - rows[i, 1], y - rows[i, 2]
+        ex, ey = rows[i, 7], rows[i, 8]
+        t = (rx * ex + ry * ey) / rows[i, 9]
+        t = min(max(t, 0.0), 1.0)
+        dx, dy = rx - t * ex, ry - t * ey
+        dist = math.sqrt(dx * dx + dy * dy)
+        heading = abs((theta - rows[i, 3] + math.pi) % (2.0 * math.pi) - math.pi)
+        combined = dist + heading_weight * heading
+        dist_min = min(dist_min, dist)
+        combined_min = min(combined_min, combined)
+    return dist_min, combined_min
+
+
 def first_crossing(values: FloatArray, cum: FloatArray, start: int) -> Optional[float]:
     """Arc length of the first ``i ≥ start`` where ``values`` reaches ≥ 0 (linear between rows).
 
@@ -343,16 +382,8 @@ class RtPtCam:
         if len(win) == 1:
             d = math.hypot(win[0, 1] - pose.x, win[0, 2] - pose.y)
             return d, d + p.track_heading_weight * abs(wrap_angle(pose.theta - win[0, 3]))
-        chords = win[:-1]
-        ax, ay = chords[:, 1], chords[:, 2]
-        ex, ey, length2 = chords[:, 7], chords[:, 8], chords[:, 9]
-        rx, ry = pose.x - ax, pose.y - ay
-        t = np.minimum(np.maximum((rx * ex + ry * ey) / length2, 0.0), 1.0)
-        dx, dy = rx - t * ex, ry - t * ey
-        dist = np.sqrt(dx * dx + dy * dy)
-        heading = np.abs(np.mod(pose.theta - chords[:, 3] + math.pi, 2.0 * math.pi) - math.pi)
-        combined = dist + p.track_heading_weight * heading
-        return float(dist.min()), float(combined.min())
+        return _window_distances(np.ascontiguousarray(win), pose.x, pose.y, pose.theta,
+                                 p.track_heading_weight)
 
     def _start_index(self) -> int:
         """Row of the window at or just before the projection abscissa."""
@@ -586,4 +617,5 @@ __all__ = [
     "TrajectoryBuffer",
     "first_crossing",
     "next_state",
+    "window_distances",
 ]

@@ -20,8 +20,10 @@ from hilare_avoid.rtptcam import (
     RtPtCam,
     SetPoint,
     TrajectoryBuffer,
+    _window_distances,
     first_crossing,
     next_state,
+    window_distances,
 )
 
 DT = 0.05
@@ -222,3 +224,17 @@ def test_the_buffer_keeps_each_chord_equal_to_the_difference_of_its_ends() -> No
     np.testing.assert_array_equal(win[:-1, 7], ex)
     np.testing.assert_array_equal(win[:-1, 8], ey)
     np.testing.assert_array_equal(win[:-1, 9], np.maximum(ex * ex + ey * ey, 1e-300))
+
+
+def test_the_compiled_window_distances_equal_the_numpy_reference() -> None:
+    rng = np.random.default_rng(20)
+    buf = TrajectoryBuffer()
+    xy = np.cumsum(rng.uniform(-0.05, 0.05, (400, 2)), axis=0)
+    headings = rng.uniform(-4.0, 4.0, 400)                   # beyond ±π: the wrap matters
+    for i, ((x, y), theta) in enumerate(zip(xy.tolist(), headings.tolist(), strict=True)):
+        buf.push(SetPoint(0.05 * i, x, y, theta, 0.3, 0.0))
+    rows = buf.window
+    for x, y, theta in rng.uniform(-3.0, 3.0, (300, 3)).tolist():
+        for count in (2, 3, 400):
+            expected = window_distances(rows[:count], x, y, theta, 0.3)
+            assert _window_distances(rows[:count], x, y, theta, 0.3) == expected
