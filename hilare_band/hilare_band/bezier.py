@@ -28,7 +28,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -89,6 +89,28 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.asarray(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], dtype=np.float64)
 
 
+def curve_rates(
+    d1: FloatArray, d2: FloatArray, d3: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """|B'|, the turning rate κ|B'| and their t-derivatives from the first three derivatives."""
+    # by coordinate (the (K, 2) arrays' columns): a third fewer array operations than norm()
+    # and sum(axis=1), with their arithmetic (x² + y² then the root; x·x' + y·y')
+    x1, y1 = d1.T
+    x2, y2 = d2.T
+    x3, y3 = d3.T
+    speed = np.sqrt(x1 * x1 + y1 * y1)
+    np.maximum(speed, 1e-12, out=speed)
+    cross12 = x1 * y2 - y1 * x2
+    cross13 = x1 * y3 - y1 * x3
+    dot12 = x1 * x2 + y1 * y2
+    square = speed**2
+    turn = cross12 / square  # dθ/dt = κ|B'|
+    dspeed = dot12 / speed
+    dturn = cross13 / square - 2.0 * cross12 * dot12 / speed**4
+    return speed, turn, dspeed, dturn
+
+
+
 @dataclass(frozen=True)
 class BezierCurve:
     """A planar Bézier curve on t ∈ [0, 1].
@@ -140,6 +162,27 @@ class BezierCurve:
             return np.repeat(h, count, axis=0)
         return np.asarray(grid_bernstein(h.shape[0] - 1, count) @ h, dtype=np.float64)
 
+    def rates(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """|B'|, the turning rate κ|B'| and their t-derivatives at parameters t."""
+        return curve_rates(self.derivative(t, 1), self.derivative(t, 2), self.derivative(t, 3))
+
+    def grid_rates(self, count: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`rates` at ``linspace(0, 1, count)`` (the same values: the grid's Bernstein
+        basis is exact at the ends and shared), computed once per count and read-only: the
+        timing asks for them with every geometry built on this curve."""
+        known = self._grid_rates.get(count)
+        if known is None:
+            derivatives = (self.derivative_on_grid(count, k) for k in (1, 2, 3))
+            known = curve_rates(*derivatives)
+            for values in known:
+                values.setflags(write=False)
+            self._grid_rates[count] = known
+        return known
+
+    @cached_property
+    def _grid_rates(self) -> dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+        return {}
+
     def curvature(self, t: ArrayLike) -> FloatArray:
         """Signed curvature (K,) ``(B' × B'')/|B'|³`` (positive: turning left)."""
         d1 = self.derivative(t, 1)
@@ -161,7 +204,8 @@ class BezierCurve:
 
     def speed_bound(self) -> float:
         """``n max|Δp_i|``: bound of |B'(t)| from the hull of the hodograph (§7.2)."""
-        return float(np.max(np.linalg.norm(self.hodograph(1), axis=1)))
+        x, y = self.hodograph(1).T
+        return float(np.sqrt(x * x + y * y).max())
 
     def split(self, t: float) -> tuple[BezierCurve, BezierCurve]:
         """The two halves at ``t`` by de Casteljau (7.5-7.6), each on [0, 1].
@@ -321,6 +365,7 @@ __all__ = [
     "arc_centre",
     "arc_curve",
     "bernstein",
+    "curve_rates",
     "grid_bernstein",
     "radial_error",
     "six_point_parameters",

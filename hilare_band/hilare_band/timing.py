@@ -103,8 +103,17 @@ class Geometry(Protocol):
         """:func:`parameterize`'s answers on this geometry (a law, or why none exists)."""
 
 
+def _read_only(values: FloatArray) -> FloatArray:
+    values.setflags(write=False)
+    return values
+
+
+TABLE_GRID = _read_only(np.linspace(0.0, 1.0, TABLE_SIZE))
+"""The nodes of the rate tables (shared by all of them: read-only)."""
+
+
 def _table_grid() -> FloatArray:
-    return np.linspace(0.0, 1.0, TABLE_SIZE)
+    return TABLE_GRID
 
 
 def _table(geometry: Geometry) -> tuple[FloatArray, ...]:
@@ -115,20 +124,6 @@ def _table(geometry: Geometry) -> tuple[FloatArray, ...]:
 def _end_linear_rates(geometry: Geometry) -> tuple[float, float]:
     lin, _, _, _ = geometry.rates(np.array([0.0, 1.0]))
     return float(lin[0]), float(lin[1])
-
-
-def _curve_rates(
-    d1: FloatArray, d2: FloatArray, d3: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """|B'|, the turning rate κ|B'| and their t-derivatives from the first three derivatives."""
-    speed = np.maximum(np.linalg.norm(d1, axis=1), 1e-12)
-    cross12 = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
-    cross13 = d1[:, 0] * d3[:, 1] - d1[:, 1] * d3[:, 0]
-    dot12 = np.sum(d1 * d2, axis=1)
-    turn = cross12 / speed**2  # dθ/dt = κ|B'|
-    dspeed = dot12 / speed
-    dturn = cross13 / speed**2 - 2.0 * cross12 * dot12 / speed**4
-    return speed, turn, dspeed, dturn
 
 
 class _GeometryCaches:
@@ -163,8 +158,7 @@ class CurveGeometry(_GeometryCaches):
 
     def rates(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """|B'|, the turning rate κ|B'| and their t-derivatives."""
-        c = self.piece.curve
-        return _curve_rates(c.derivative(t, 1), c.derivative(t, 2), c.derivative(t, 3))
+        return self.piece.curve.rates(t)
 
     def linear_rate_bound(self) -> float:
         """``n max|Δp|`` (convex hull of the hodograph, §7.2)."""
@@ -181,11 +175,9 @@ class CurveGeometry(_GeometryCaches):
 
     @cached_property
     def rate_table(self) -> tuple[FloatArray, ...]:
-        """Rates on the grid (computed once; the Bernstein basis of the grid is shared by all
-        curves of a degree, so the values equal :meth:`rates` on the grid)."""
-        c = self.piece.curve
-        derivatives = (c.derivative_on_grid(TABLE_SIZE, k) for k in (1, 2, 3))
-        return (_table_grid(), *_curve_rates(*derivatives))
+        """Rates on the grid (computed once per curve, :meth:`BezierCurve.grid_rates`: another
+        geometry of the same curve shares them; the values equal :meth:`rates` on the grid)."""
+        return (_table_grid(), *self.piece.curve.grid_rates(TABLE_SIZE))
 
     @cached_property
     def backwards(self) -> CurveGeometry:
@@ -364,9 +356,11 @@ CUBIC_SEPARATION = 1e-11
 of :func:`_cubic_rate_extremes` (about 1e-13 relative)."""
 
 
-def _cubic_duration_bracket(phi_i: float, phi_f: float, phi_m: float) -> tuple[float, float]:
-    """(below, above): every u <= below has max φ' > φ_m, every u >= above has max φ' <= φ_m
-    (−inf / +inf when not established), as computed by :func:`_cubic_rate_extremes`.
+def _cubic_duration_bracket(phi_i: float, phi_f: float,
+                            phi_m: float) -> tuple[float, float, float]:
+    """(below, above, min φ' at above): every u <= below has max φ' > φ_m, every u >= above
+    has max φ' <= φ_m (−inf / +inf, nan when not established), as computed by
+    :func:`_cubic_rate_extremes`.
 
     For every τ, φ'(τ) = φ_i + 2(3/u − 2φ_i − φ_f)τ + 3(φ_i + φ_f − 2/u)τ² has the derivative
     −6τ(1 − τ)/u² <= 0 in u, so max φ' does not increase with u. The closed form of
@@ -378,13 +372,14 @@ def _cubic_duration_bracket(phi_i: float, phi_f: float, phi_m: float) -> tuple[f
     total = phi_i + phi_f + phi_m + math.sqrt(max((phi_m - phi_i) * (phi_m - phi_f), 0.0))
     guess = 3.0 / total if total > 0.0 else math.inf
     if not math.isfinite(guess):
-        return -math.inf, math.inf
+        return -math.inf, math.inf, math.nan
     below, above = guess * (1.0 - CUBIC_BRACKET), guess * (1.0 + CUBIC_BRACKET)
     if not _cubic_rate_extremes(phi_i, phi_f, below)[0] > phi_m * (1.0 + CUBIC_SEPARATION):
         below = -math.inf
-    if not _cubic_rate_extremes(phi_i, phi_f, above)[0] < phi_m * (1.0 - CUBIC_SEPARATION):
-        above = math.inf
-    return below, above
+    largest, smallest = _cubic_rate_extremes(phi_i, phi_f, above)
+    if not largest < phi_m * (1.0 - CUBIC_SEPARATION):
+        above, smallest = math.inf, math.nan
+    return below, above, smallest
 
 
 def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
@@ -400,12 +395,13 @@ def polynomial_law(phi_i: float, phi_f: float, phi_m: float) -> TimeLaw:
     """
     if max(phi_i, phi_f) > phi_m * (1 + 1e-9):
         raise InfeasibleTimingError(f"end rates {phi_i:.4g}, {phi_f:.4g} exceed φ_m = {phi_m:.4g}")
-    below, above = _cubic_duration_bracket(phi_i, phi_f, phi_m)
+    below, above, smallest = _cubic_duration_bracket(phi_i, phi_f, phi_m)
     if math.isfinite(below) and math.isfinite(above):
         u = above  # the smallest duration lies in [below, above], 2e-10 wide
     else:
         u = _cubic_duration_by_bisection(phi_i, phi_f, phi_m, below)
-    if _cubic_rate_extremes(phi_i, phi_f, u)[1] < -1e-9:
+        smallest = _cubic_rate_extremes(phi_i, phi_f, u)[1]
+    if smallest < -1e-9:
         raise InfeasibleTimingError(
             f"the cubic from φ_i = {phi_i:.4g} to φ_f = {phi_f:.4g} under φ_m = {phi_m:.4g} "
             "would move backward"
@@ -744,6 +740,10 @@ SCAN_FRACTIONS = np.linspace(0.05, 1.0, 20)
 PRESCREEN_STRIDE = 8
 """Every 8th sample (21 of the 161, both ends included) for the prescreen of a scan."""
 
+INNER_FRACTIONS = (0.5, 0.75, 0.9)
+"""Where the first batch also looks between the floor and the cap when an end speed is not
+zero (the refined rate's quartiles there, on the bench's pieces, are 0.46, 0.63, 0.81)."""
+
 REFINE_BATCHES = 40
 """At most this many batches of the φ_m refinement (each one at least halves the bracket)."""
 
@@ -817,48 +817,74 @@ class _LawSearch:
                 return probe
         return None
 
-    def refine(self, lo: _Probe, hi: _Probe) -> _Probe:
-        """The largest feasible φ_m found in [lo, hi] (lo feasible, hi not), to the bisection's
-        guarantee: on return some infeasible rate lies within ``RATE_TOLERANCE`` of it above
-        (hi − lo <= RATE_TOLERANCE·hi, hi infeasible or the cap).
+    def refine(self, probes: Sequence[_Probe]) -> Optional[_Probe]:
+        """The largest feasible φ_m found above the checked ``probes``, to the bisection's
+        guarantee: on return some infeasible rate lies within ``RATE_TOLERANCE`` above it
+        (hi − lo <= RATE_TOLERANCE·hi, hi infeasible or the cap). None if no probe is
+        feasible.
 
-        Bracketing regula falsi on ``load − 1`` in batches: each batch holds a cluster around
-        the secant's root (:data:`CLUSTER_OFFSETS`, which usually ends the search), two wings
-        and the midpoint (so the bracket at least halves, as a bisection step does); the
-        bracket becomes the largest feasible candidate and the next one above it. Without
-        loads (no law at hi), the load is taken proportional to φ_m from lo.
+        The bracket is the largest feasible candidate and the next one checked above it (the
+        greatest must be infeasible). Then bracketing regula falsi on ``load − 1`` in
+        batches: each batch holds a cluster around the predicted root
+        (:data:`CLUSTER_OFFSETS`, which usually ends the search), two wings and the midpoint
+        (so the bracket at least halves, as a bisection step does).
         """
+        known = sorted(probes, key=lambda probe: probe.phi_m)
+        bracket = _feasibility_change(known)
+        if bracket is None:
+            return None
+        lo, hi = bracket
         for _ in range(REFINE_BATCHES):
             if hi.phi_m - lo.phi_m <= RATE_TOLERANCE * hi.phi_m:
                 break
-            guess = self._secant_root(lo, hi)
+            guess = _predicted_root(lo, hi, known)
             spacing = RATE_TOLERANCE * guess
             candidates = {0.5 * (lo.phi_m + hi.phi_m)}
             candidates.update(guess + offset * spacing for offset in CLUSTER_OFFSETS)
             candidates.update(guess * (1.0 + wing) for wing in CLUSTER_WINGS)
             inside = sorted(c for c in candidates if lo.phi_m < c < hi.phi_m)
-            probes = self.probe(inside)
-            above = hi
-            for probe in reversed(probes):
-                if probe.law is not None:
-                    lo, hi = probe, above
-                    break
-                above = probe
-            else:
-                hi = above
+            batch = self.probe(inside)
+            known += batch
+            bracket = _feasibility_change([lo, *batch, hi])
+            assert bracket is not None  # lo is feasible
+            lo, hi = bracket
         return lo
 
-    @staticmethod
-    def _secant_root(lo: _Probe, hi: _Probe) -> float:
-        """Where the load's chord between lo and hi reaches 1 (clipped into the bracket)."""
-        x0, x1 = lo.phi_m, hi.phi_m
-        if lo.load is not None and hi.load is not None and hi.load > lo.load:
-            guess = x0 + (1.0 - lo.load) * (x1 - x0) / (hi.load - lo.load)
-        elif lo.load is not None and lo.load > 0.0:
-            guess = x0 / lo.load
-        else:
-            guess = 0.5 * (x0 + x1)
-        return min(max(guess, x0), x1)
+
+def _feasibility_change(ordered: Sequence[_Probe]) -> Optional[tuple[_Probe, _Probe]]:
+    """The last feasible probe of ``ordered`` (by φ_m, the last one infeasible) and the one
+    after it, None if none is feasible."""
+    for k in range(len(ordered) - 2, -1, -1):
+        if ordered[k].law is not None:
+            return ordered[k], ordered[k + 1]
+    return None
+
+
+def _predicted_root(lo: _Probe, hi: _Probe, known: Sequence[_Probe]) -> float:
+    """Where the load reaches 1 in (lo, hi): inverse quadratic interpolation through the three
+    known loads nearest 1 (as in Brent's method) when it falls inside the bracket, else the
+    chord between lo and hi, else the load taken proportional to φ_m (from rest exact), else
+    the midpoint."""
+    x0, x1 = lo.phi_m, hi.phi_m
+    points = sorted(((probe.load, probe.phi_m) for probe in known if probe.load is not None),
+                    key=lambda point: abs(point[0] - 1.0))[:3]
+    if len(points) == 3:
+        (fa, a), (fb, b), (fc, c) = points
+        if len({fa, fb, fc}) == 3:  # distinct loads
+            guess = (a * (1.0 - fb) * (1.0 - fc) / ((fa - fb) * (fa - fc))
+                     + b * (1.0 - fa) * (1.0 - fc) / ((fb - fa) * (fb - fc))
+                     + c * (1.0 - fa) * (1.0 - fb) / ((fc - fa) * (fc - fb)))
+            if x0 < guess < x1:
+                return guess
+    if lo.load is not None and hi.load is not None and hi.load > lo.load:
+        guess = x0 + (1.0 - lo.load) * (x1 - x0) / (hi.load - lo.load)
+    elif hi.load is not None and hi.load > 0.0:
+        guess = x1 / hi.load
+    elif lo.load is not None and lo.load > 0.0:
+        guess = x0 / lo.load
+    else:
+        guess = 0.5 * (x0 + x1)
+    return min(max(guess, x0), x1)
 
 
 def parameterize(
@@ -928,32 +954,35 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
     # the fastest law; failing that the slowest; failing that a scan upwards (slower is not
     # always easier: the end rates must still be met)
     slowest = max(lo, 1e-9)
-    scan = [lo + frac * (hi - lo) for frac in SCAN_FRACTIONS]
+    scan = [lo + frac * (hi - lo) for frac in SCAN_FRACTIONS.tolist()]  # floats: faster laws
     slowest_law = search.law(slowest)
     # the fastest fails most of the time: the next candidate shares its batch (from rest, the
     # cubic has no law at φ_m = 1e-9; then the next is the scan's first)
     scan_checked = 1 if slowest_law is None else 0
-    head = search.probe([phi_cap, slowest, *scan[:scan_checked]],
+    # when moving at an end, rates inside the bracket join the batch: their loads locate the
+    # root well enough for one more batch to end the search (from rest the load is
+    # proportional to φ_m, and the cap's alone locates it)
+    inner = [lo + frac * (hi - lo) for frac in INNER_FRACTIONS] if floor > 0.0 else []
+    head = search.probe([phi_cap, slowest, *scan[:scan_checked], *inner],
                         [search.law(phi_cap), slowest_law,
-                         *(search.law(phi_m) for phi_m in scan[:scan_checked])])
+                         *(search.law(phi_m) for phi_m in (*scan[:scan_checked], *inner))])
     fastest = head[0]
     if fastest.law is not None:
         return TimedPiece(geometry, fastest.law, v_start, v_end, phi_cap)
-    first: Optional[_Probe] = None
     if head[1].law is not None:
-        first = head[1]
+        probes = [fastest, head[1], *head[2 + scan_checked:]]
     elif scan_checked and head[2].law is not None:
-        first = head[2]
+        probes = [fastest, head[2]]
     else:
         # the rest of the scan, which then mostly fails throughout: screened on a subset
         first = search.first_feasible(scan[scan_checked:], prescreen=True)
-    if first is None:
+        probes = [fastest] if first is None else [fastest, first]
+    found = search.refine(probes)
+    if found is None or found.law is None:
         raise InfeasibleTimingError(
             f"no {opts.law.value} law meets the limits from {v_start:.3g} to "
             f"{v_end:.3g} m/s on this piece"
         )
-    found = search.refine(first, fastest)
-    assert found.law is not None  # refine keeps a feasible lower end
     return TimedPiece(geometry, found.law, v_start, v_end, found.phi_m)
 
 
