@@ -27,11 +27,11 @@ import math
 from typing import Optional
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 from hilare.models.geometry import FloatArray
 from hilare.models.kinematics import LimitsLike, saturate
-from hilare_avoid.obstacles import SCALAR_SEGMENTS
 
 
 def force_to_command(
@@ -76,16 +76,31 @@ def free_travel(
     """
     sign = 1.0 if forward else -1.0
     lead, trail = (front, back) if forward else (back, front)
+    return float(_free_travel_kernel(
+        float(half_width), np.ascontiguousarray(segments, dtype=np.float64),
+        np.ascontiguousarray(points, dtype=np.float64), sign, float(lead), float(trail),
+    ))
+
+
+def free_travel_reference(
+    front: float,
+    back: float,
+    half_width: float,
+    segments: FloatArray,
+    points: FloatArray,
+    forward: bool,
+) -> float:
+    """:func:`free_travel` vectorised with numpy: the reference of its compiled loop."""
+    sign = 1.0 if forward else -1.0
+    lead, trail = (front, back) if forward else (back, front)
     best = math.inf
     if points.shape[0]:
         x = sign * points[:, 0]
         in_band = (np.abs(points[:, 1]) <= half_width) & (x >= -trail)
         if in_band.any():
             best = min(best, float(np.maximum(x[in_band] - lead, 0.0).min()))
-    if segments.shape[0] > SCALAR_SEGMENTS:
+    if segments.shape[0]:
         best = min(best, _segment_free_travel(half_width, segments, sign, lead, trail))
-    elif segments.shape[0]:
-        best = min(best, _scalar_segment_free_travel(half_width, segments, sign, lead, trail))
     return best
 
 
@@ -118,22 +133,32 @@ def _segment_free_travel(
     return best
 
 
-def _scalar_segment_free_travel(
-    half_width: float, segments: FloatArray, sign: float, lead: float, trail: float
-) -> float:
-    # The float twin of _segment_free_travel (same expressions, same order), for a few segments.
-    best = math.inf
-    for raw_x1, y1, raw_x2, y2 in segments.tolist():
-        x1, x2 = sign * raw_x1, sign * raw_x2
+@njit("float64(float64, float64[:, ::1], float64[:, ::1], float64, float64, float64)",
+      cache=True)
+def _free_travel_kernel(
+    half_width: float, segments: FloatArray, points: FloatArray, sign: float, lead: float,
+    trail: float,
+) -> float:  # pragma: no cover (compiled; equal to free_travel_reference)
+    # free_travel_reference point by point and segment by segment (same expressions, order)
+    best = np.inf
+    for i in range(points.shape[0]):
+        x = sign * points[i, 0]
+        if abs(points[i, 1]) <= half_width and x >= -trail:
+            gap = x - lead
+            best = min(best, gap if gap > 0.0 else 0.0)
+    for i in range(segments.shape[0]):
+        x1, y1 = sign * segments[i, 0], segments[i, 1]
+        x2, y2 = sign * segments[i, 2], segments[i, 3]
         dy = y2 - y1
         if abs(dy) < 1e-12:
             if not abs(y1) <= half_width:
                 continue
             t_lo, t_hi = 0.0, 1.0
         else:
+            # parameter range of the part inside |y| ≤ half_width
             ta = (-half_width - y1) / dy
             tb = (half_width - y1) / dy
-            lo_raw, hi_raw = (ta, tb) if ta < tb else (tb, ta)
+            lo_raw, hi_raw = min(ta, tb), max(ta, tb)
             if not (lo_raw <= 1.0 and hi_raw >= 0.0):
                 continue
             t_lo = 0.0 if lo_raw < 0.0 else lo_raw     # within [0, 1] since lo_raw ≤ 1
@@ -141,11 +166,9 @@ def _scalar_segment_free_travel(
         dx = x2 - x1
         xa = x1 + t_lo * dx
         xb = x1 + t_hi * dx
-        near, far = (xa, xb) if xa < xb else (xb, xa)
-        if far >= -trail:
-            gap = near - lead
-            gap = gap if gap > 0.0 else 0.0
-            best = gap if gap < best else best
+        if max(xa, xb) >= -trail:
+            gap = min(xa, xb) - lead
+            best = min(best, gap if gap > 0.0 else 0.0)
     return best
 
 
@@ -198,15 +221,40 @@ def closing_constraints(
     Returns:
         ``A`` (k, 2) and ``c`` (k,).
     """
-    if normals.shape[0] == 0:
-        return np.empty((0, 2)), np.empty(0)
-    rows = np.empty((normals.shape[0], 2))   # (np.column_stack costs more than the arithmetic)
-    a = rows[:, 0]
-    b = rows[:, 1]
-    np.negative(normals[:, 0], out=a)
-    np.subtract(normals[:, 0] * contacts[:, 1], normals[:, 1] * contacts[:, 0], out=b)
-    decel = braking_share * (np.abs(a) * limits.a_max + np.abs(b) * limits.alpha_max)
-    bound = stoppable_speed(decel, gaps - d_stop, latency)
+    return _closing_kernel(
+        np.asarray(contacts, dtype=np.float64), np.asarray(normals, dtype=np.float64),
+        np.asarray(gaps, dtype=np.float64), float(limits.a_max), float(limits.alpha_max),
+        float(d_stop), float(braking_share), float(latency),
+    )
+
+
+@njit(
+    "Tuple((float64[:, ::1], float64[::1]))"
+    "(float64[:, :], float64[:, :], float64[:], float64, float64, float64, float64, float64)",
+    cache=True,
+)
+def _closing_kernel(
+    contacts: FloatArray, normals: FloatArray, gaps: FloatArray, a_max: float,
+    alpha_max: float, d_stop: float, braking_share: float, latency: float,
+) -> tuple[FloatArray, FloatArray]:  # pragma: no cover (compiled)
+    # closing_constraints row by row: a = −n_x, b = n_x c_y − n_y c_x, the bound is
+    # stoppable_speed's (same expressions, same order)
+    k = normals.shape[0]
+    rows = np.empty((k, 2))
+    bound = np.empty(k)
+    for i in range(k):
+        a = -normals[i, 0]
+        b = normals[i, 0] * contacts[i, 1] - normals[i, 1] * contacts[i, 0]
+        rows[i, 0] = a
+        rows[i, 1] = b
+        decel = braking_share * (abs(a) * a_max + abs(b) * alpha_max)
+        gap = gaps[i] - d_stop
+        gap = gap if gap > 0.0 else 0.0
+        if latency <= 0.0:
+            bound[i] = math.sqrt(2.0 * decel * gap)
+        else:
+            reaction = decel * latency
+            bound[i] = math.sqrt(reaction * reaction + 2.0 * decel * gap) - decel * latency
     return rows, bound
 
 
@@ -315,6 +363,7 @@ __all__ = [
     "damping_force",
     "force_to_command",
     "free_travel",
+    "free_travel_reference",
     "reachable_box",
     "safe_command",
     "saturated_command",

@@ -412,11 +412,6 @@ def segment_contact_candidates(
     return c.candidates(segments, np.ones(segments.shape[0], dtype=bool))
 
 
-SCALAR_SEGMENTS = 20
-"""Up to this many segments :func:`hilare_avoid.command.free_travel` loops in plain Python: a
-laser scan gives 5-10, and per segment the loop costs less than numpy's per-call overhead."""
-
-
 def segment_geometry(
     front: float, back: float, half_width: float, segments: FloatArray, horizon: float
 ) -> tuple[FloatArray, FloatArray, tuple[FloatArray, FloatArray, FloatArray]]:
@@ -550,7 +545,6 @@ def body_distances(
 
 __all__ = [
     "DEGENERATE_LENGTH",
-    "SCALAR_SEGMENTS",
     "BodyBox",
     "ObstacleSet",
     "as_rows",

@@ -8,11 +8,7 @@ import pytest
 from hilare.models import kinematics
 from hilare.models.geometry import Pose2D
 from hilare_avoid import command
-from hilare_avoid.obstacles import (
-    SCALAR_SEGMENTS,
-    segment_body_distances,
-    segment_contact_candidates,
-)
+from hilare_avoid.obstacles import segment_body_distances, segment_contact_candidates
 
 FRONT, BACK, HALF_WIDTH = 0.45, 0.45, 0.375
 
@@ -46,30 +42,41 @@ def test_free_travel_sees_only_the_swept_band_in_the_direction_of_motion() -> No
     assert math.isinf(command.free_travel(FRONT, BACK, HALF_WIDTH, segments[1:2], points[:0], True))
 
 
-def test_the_float_free_travel_equals_the_vectorised_reference() -> None:
-    # up to SCALAR_SEGMENTS segments free_travel loops in floats; the numpy path is the reference
+def test_the_compiled_free_travel_equals_the_vectorised_reference() -> None:
     rng = np.random.default_rng(14)
     finite = 0
     for _ in range(400):
-        n = int(rng.integers(1, SCALAR_SEGMENTS + 1))
+        n, m = (int(x) for x in rng.integers(0, 25, 2))
         segments = rng.uniform(-3.0, 3.0, (n, 4))
         flat = rng.random(n) < 0.2
         segments[flat, 3] = segments[flat, 1]            # parallel to the band: the flat case
+        points = rng.uniform(-3.0, 3.0, (m, 2))
         for forward in (True, False):
-            sign = 1.0 if forward else -1.0
-            lead, trail = (FRONT, BACK) if forward else (BACK, FRONT)
-            got = command.free_travel(FRONT, BACK, HALF_WIDTH, segments, np.empty((0, 2)),
-                                      forward)
-            expected = command._segment_free_travel(HALF_WIDTH, segments, sign, lead, trail)
+            got = command.free_travel(FRONT, BACK, HALF_WIDTH, segments, points, forward)
+            expected = command.free_travel_reference(FRONT, BACK, HALF_WIDTH, segments, points,
+                                                     forward)
             assert got == expected or (math.isinf(got) and math.isinf(expected))
             finite += math.isfinite(got)
     assert 100 < finite < 800        # both outcomes sampled
 
 
-def test_braking_cap_is_the_braking_parabola() -> None:
-    assert command.braking_speed_cap(0.32, 0.3, 0.05) == pytest.approx(math.sqrt(2 * 0.3 * 0.27))
-    assert command.braking_speed_cap(0.03, 0.3, 0.05) == 0.0
-    assert math.isinf(command.braking_speed_cap(math.inf, 0.3, 0.05))
+def test_the_compiled_closing_constraints_are_the_documented_formula(profile) -> None:
+    limits = profile.limits
+    rng = np.random.default_rng(21)
+    contacts = rng.uniform(-0.5, 0.5, (300, 2))
+    angle = rng.uniform(-math.pi, math.pi, 300)
+    normals = np.column_stack([np.cos(angle), np.sin(angle)])
+    gaps = rng.uniform(0.0, 0.8, 300)
+    for latency in (0.0, 0.15):
+        a_mat, bound = command.closing_constraints(contacts, normals, gaps, limits, 0.05,
+                                                   latency=latency)
+        a = -normals[:, 0]
+        b = normals[:, 0] * contacts[:, 1] - normals[:, 1] * contacts[:, 0]
+        decel = 0.5 * (np.abs(a) * limits.a_max + np.abs(b) * limits.alpha_max)
+        np.testing.assert_array_equal(a_mat, np.column_stack([a, b]))
+        np.testing.assert_array_equal(bound, command.stoppable_speed(decel, gaps - 0.05, latency))
+    empty = command.closing_constraints(contacts[:0], normals[:0], gaps[:0], limits, 0.05)
+    assert empty[0].shape == (0, 2) and empty[1].shape == (0,)
 
 
 def test_the_braking_cap_is_the_stoppable_speed_of_the_free_distance() -> None:

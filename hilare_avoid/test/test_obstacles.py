@@ -8,7 +8,6 @@ import shapely
 from shapely.geometry import Polygon
 
 from hilare_avoid.obstacles import (
-    SCALAR_SEGMENTS,
     BodyBox,
     ObstacleSet,
     body_distances,
@@ -78,9 +77,9 @@ def test_contact_candidates_hold_the_closest_pair() -> None:
     assert np.all(shapely.distance(BODY.exterior, shapely.points(points[outside])) < 1e-9)
 
 
-@pytest.mark.parametrize("count", [1, 3, SCALAR_SEGMENTS, SCALAR_SEGMENTS + 1, 60])
+@pytest.mark.parametrize("count", [1, 3, 8, 20, 60])
 def test_segment_geometry_equals_the_vectorised_reference(count: int) -> None:
-    # the float loop (up to SCALAR_SEGMENTS) and the numpy path give the reference's numbers
+    # the compiled loop gives the numbers of the vectorised reference
     rng = np.random.default_rng(11 + count)
     horizon = 0.6
     touched = 0
