@@ -756,9 +756,13 @@ def segment_gradient(
     Away from kinks: ∂d_cp/∂p at the closest point (Danskin, digest §2.4). On a kink the
     closest point stays on the curve attached to the robot (turning circle or axis) while it
     slides along the segment; the length is re-evaluated at that moving point for perturbed
-    configurations (central differences, cheap: no candidate search).
+    configurations (central differences, cheap: no candidate search). The Danskin part is
+    compiled (:func:`rs_kernels.point_config_gradients`, reference :func:`point_distance`).
     """
-    grad = point_distance(configs, closest, radius).gradient_config
+    grad = np.empty((configs.shape[0], 3))
+    rs_kernels.point_config_gradients(np.ascontiguousarray(configs, dtype=np.float64),
+                                      np.ascontiguousarray(closest, dtype=np.float64),
+                                      float(radius), grad)
     on = kinks != KINK_NONE
     if not np.any(on):
         return grad

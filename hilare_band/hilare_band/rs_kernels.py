@@ -488,12 +488,31 @@ def segment_candidates(ax: float, ay: float, bx: float, by: float, r: float,
             out[m] = np.nan
 
 
+LOWER_BOUND_SLACK = 1e-6
+"""Margin (times the turning radius, plus 1e-9 relative) by which an exact lower bound of a
+length must exceed a computed length for the kernels to skip an evaluation: far above the
+closed forms' rounding (acos near 1 amplifies an ulp of its argument to ~1e-8)."""
+
+
+@njit(cache=True)
+def _above(lower_bound: float, length: float, scale: float) -> bool:
+    """Whether a lower bound shows a value strictly greater than ``length``, rounding aside."""
+    return lower_bound > length + 1e-9 * abs(length) + LOWER_BOUND_SLACK * scale
+
+
 @njit(cache=True)
 def _segment_distance_one(cx: float, cy: float, cos_t: float, sin_t: float, sx: float,
                           sy: float, tx: float, ty: float, r: float, samples: FloatArray,
-                          lam: FloatArray) -> tuple[float, float, int]:
+                          lam: FloatArray, cap: float, euclid: FloatArray, order: NDArrayInt
+                          ) -> tuple[float, float, int]:
     """``d_cs`` of one configuration to one segment: (length, λ of the closest point, its
-    candidate index); the least d_cp over the candidates, the first of equal ones."""
+    candidate index); the least d_cp over the candidates, the first of equal ones.
+
+    A candidate whose Euclidean distance (a lower bound of d_cp: no path is shorter than the
+    straight line) is above the least d_cp so far or above ``cap`` is not evaluated: it can
+    be neither the least nor, when above ``cap``, below it (a result above ``cap`` may then
+    be inf). The candidates go nearest first, so that the first ones found cut the others.
+    ``euclid`` (49,) and ``order`` (49,): scratch space."""
     dx = sx - cx
     dy = sy - cy
     ax = cos_t * dx + sin_t * dy
@@ -503,16 +522,30 @@ def _segment_distance_one(cx: float, cy: float, cos_t: float, sin_t: float, sx: 
     bx = cos_t * dx + sin_t * dy
     by = -sin_t * dx + cos_t * dy
     segment_candidates(ax, ay, bx, by, r, samples, lam)
-    best = 0
-    best_length = np.inf
+    count = 0
     for m in range(SEGMENT_CANDIDATES):
         lm = lam[m]
         if math.isnan(lm):
             continue
         px = ax + lm * (bx - ax)
         py = ay + lm * (by - ay)
-        length = dcp_length(abs(px), abs(py), r)
-        if length < best_length:
+        euclid[m] = math.sqrt(px * px + py * py)
+        # insertion by Euclidean distance (at most 49 entries)
+        k = count
+        while k > 0 and euclid[order[k - 1]] > euclid[m]:
+            order[k] = order[k - 1]
+            k -= 1
+        order[k] = m
+        count += 1
+    best = 0
+    best_length = np.inf
+    for k in range(count):
+        m = order[k]
+        if _above(euclid[m], best_length, r) or _above(euclid[m], cap, r):
+            break
+        lm = lam[m]
+        length = dcp_length(abs(ax + lm * (bx - ax)), abs(ay + lm * (by - ay)), r)
+        if length < best_length or (length == best_length and m < best):
             best_length = length
             best = m
     lam_best = lam[best]
@@ -526,12 +559,14 @@ def segment_distances(configs: FloatArray, starts: FloatArray, ends: FloatArray,
     """``d_cs`` of K (configuration, segment) pairs: lengths (K,), closest points (K, 2) and
     the candidate index of each (reeds_shepp.segment_distance_detailed)."""
     lam = np.empty(SEGMENT_CANDIDATES)
+    euclid = np.empty(SEGMENT_CANDIDATES)
+    order = np.empty(SEGMENT_CANDIDATES, dtype=np.int64)
     for i in range(configs.shape[0]):
         cos_t = math.cos(configs[i, 2])
         sin_t = math.sin(configs[i, 2])
         length, lam_best, b = _segment_distance_one(
             configs[i, 0], configs[i, 1], cos_t, sin_t, starts[i, 0], starts[i, 1],
-            ends[i, 0], ends[i, 1], r, samples, lam)
+            ends[i, 0], ends[i, 1], r, samples, lam, np.inf, euclid, order)
         lengths[i] = length
         best[i] = b
         closest[i, 0] = starts[i, 0] + lam_best * (ends[i, 0] - starts[i, 0])
@@ -546,18 +581,23 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
     """``d^O_cs`` (§6.3) of each configuration against M segments, as
     ReedsSheppMetric.free_radius: the Euclidean distances screen the segments (d_cp at the
     Euclidean closest points of the ``nearest_count`` nearest ones bounds d_cs from above),
-    the survivors get the exact search. Per configuration: ``radius`` (max_radius when no
-    segment is nearer), ``witness`` point, ``segment`` index and candidate ``best`` (−1 when
-    none is nearer)."""
+    the survivors get the exact search, nearest first. Per configuration: ``radius``
+    (max_radius when no segment is nearer), ``witness`` point, ``segment`` index and
+    candidate ``best`` (−1 when none is nearer)."""
     m = starts.shape[0]
     euclid = np.empty(m)
     near_x = np.empty(m)
     near_y = np.empty(m)
-    work = np.empty(m)
+    nearest = np.empty(max(nearest_count, 1), dtype=np.int64)
+    survivors = np.empty(m, dtype=np.int64)
     lam = np.empty(SEGMENT_CANDIDATES)
+    lam_euclid = np.empty(SEGMENT_CANDIDATES)
+    lam_order = np.empty(SEGMENT_CANDIDATES, dtype=np.int64)
+    keep = min(nearest_count, m)
     for i in range(configs.shape[0]):
         px = configs[i, 0]
         py = configs[i, 1]
+        held = 0  # the ``keep`` least distances so far, by (distance, index): repeated argmins
         for j in range(m):
             # obstacles.point_segment_distances_xy
             vx = ends[j, 0] - starts[j, 0]
@@ -572,30 +612,48 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
             near_y[j] = starts[j, 1] + lj * vy
             dx = px - near_x[j]
             dy = py - near_y[j]
-            euclid[j] = math.sqrt(dx * dx + dy * dy)
-            work[j] = euclid[j]
+            dj = math.sqrt(dx * dx + dy * dy)
+            euclid[j] = dj
+            if held < keep or dj < euclid[nearest[keep - 1]]:
+                k = held if held < keep else keep - 1
+                while k > 0 and euclid[nearest[k - 1]] > dj:
+                    nearest[k] = nearest[k - 1]
+                    k -= 1
+                nearest[k] = j
+                held = min(held + 1, keep)
         cos_t = math.cos(configs[i, 2])
         sin_t = math.sin(configs[i, 2])
         upper = np.inf
-        for _ in range(min(nearest_count, m)):
-            col = _first_least(work)
-            work[col] = np.inf
+        for k in range(keep):
+            col = nearest[k]
             dx = near_x[col] - px
             dy = near_y[col] - py
             length = dcp_length(abs(cos_t * dx + sin_t * dy), abs(-sin_t * dx + cos_t * dy), r)
             upper = min(upper, length)
         bound = upper if upper < max_radius else max_radius
+        # the screened segments by Euclidean distance (a lower bound of d_cs): the search
+        # stops at the first one above the least d_cs so far (ties: the first segment)
+        count = 0
+        for j in range(m):
+            if euclid[j] <= bound + 1e-12:
+                k = count
+                while k > 0 and euclid[survivors[k - 1]] > euclid[j]:
+                    survivors[k] = survivors[k - 1]
+                    k -= 1
+                survivors[k] = j
+                count += 1
         found = -1
         found_best = -1
         found_length = np.inf
         found_lam = 0.0
-        for j in range(m):
-            if not euclid[j] <= bound + 1e-12:
-                continue
+        for k in range(count):
+            j = survivors[k]
+            if _above(euclid[j], found_length, r):
+                break
             length, lam_best, b = _segment_distance_one(
                 px, py, cos_t, sin_t, starts[j, 0], starts[j, 1], ends[j, 0], ends[j, 1], r,
-                samples, lam)
-            if found < 0 or length < found_length:
+                samples, lam, found_length, lam_euclid, lam_order)
+            if length < found_length or (length == found_length and found >= 0 and j < found):
                 found = j
                 found_best = b
                 found_length = length
@@ -612,3 +670,48 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
             witness[i, 1] = np.nan
             segment[i] = -1
             best[i] = -1
+
+
+@njit(cache=True)
+def point_config_gradients(configs: FloatArray, points: FloatArray, r: float,
+                           out: FloatArray) -> None:
+    """∂d_cp/∂(x, y, θ) (N, 3) of configurations to points (Table 6.2 with the signs
+    re-derived: j3 (cos v, sin v), j1 (−sin u, cos u), j2 (−sin u, cos u)/sin v, in the first
+    quadrant, unfolded), as reeds_shepp.point_distance's ``gradient_config``."""
+    for i in range(configs.shape[0]):
+        cos_t = math.cos(configs[i, 2])
+        sin_t = math.sin(configs[i, 2])
+        dx = points[i, 0] - configs[i, 0]
+        dy = points[i, 1] - configs[i, 1]
+        big_x = cos_t * dx + sin_t * dy
+        big_y = -sin_t * dx + cos_t * dy
+        x = abs(big_x)
+        y = abs(big_y)
+        rho2 = x * x + (y - r) * (y - r)
+        d3 = math.sqrt(_non_negative(rho2 - r * r))
+        v3 = math.atan2(y - r, x) + math.atan2(r, d3)
+        if rho2 >= r * r and v3 >= -1e-12 and v3 <= HALF_PI + 1e-12:
+            gx = math.cos(v3)
+            gy = math.sin(v3)
+        else:
+            s2 = x * x + (y + r) * (y + r)
+            if s2 <= 5.0 * r * r:
+                cos_v2 = _clip_unit((5.0 * r * r - s2) / (4.0 * r * r))
+                v2 = math.acos(cos_v2)
+                sin_v2 = math.sin(v2)
+                u2 = math.atan2(y + r, x) - math.atan2(2.0 * r - r * cos_v2, r * sin_v2)
+                sin_v2 = max(sin_v2, 1e-12)
+                gx = -math.sin(u2) / sin_v2
+                gy = math.cos(u2) / sin_v2
+            else:
+                d1 = math.sqrt(_non_negative(s2 - r * r)) - 2.0 * r
+                u1 = math.atan2(y + r, x) - math.atan2(2.0 * r + d1, r)
+                gx = -math.sin(u1)
+                gy = math.cos(u1)
+        if not big_x >= 0.0:
+            gx = -gx
+        if not big_y >= 0.0:
+            gy = -gy
+        out[i, 0] = -(cos_t * gx - sin_t * gy)
+        out[i, 1] = -(sin_t * gx + cos_t * gy)
+        out[i, 2] = big_y * gx - big_x * gy

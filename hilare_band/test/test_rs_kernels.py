@@ -28,6 +28,7 @@ from test_band_rs_fast_paths import (
 from hilare.models.geometry import FloatArray
 from hilare.models.robot import load_profile
 from hilare_band import reeds_shepp as rs
+from hilare_band import rs_kernels
 from hilare_band.metrics import ReedsSheppMetric
 from hilare_band.obstacles import ObstacleSet
 
@@ -129,6 +130,30 @@ def test_point_length_kernel_matches_numpy(radius: float) -> None:
     assert got.shape == px.shape
     assert _close(got, rs.point_distance_length_numpy(px, py, radius), radius)
     assert np.all(got[50:60] == 0.0)
+
+
+@pytest.mark.parametrize("radius", RADII)
+def test_point_gradient_kernel_matches_numpy(radius: float) -> None:
+    """∂d_cp/∂p (Table 6.2), what segment_gradient takes at the closest points: random points
+    and points on the axes, on C_L and C_5 and at the reference point, any heading."""
+    rng = np.random.default_rng(47)
+    configs = _configs(rng, 600)
+    local = rng.uniform(-3.0, 3.0, (600, 2))
+    local[:50, 0], local[50:100, 1] = 0.0, 0.0
+    t = rng.uniform(0.0, 2.0 * math.pi, 50)
+    local[100:150] = np.column_stack([radius * np.cos(t), radius + radius * np.sin(t)])
+    local[150:200] = np.column_stack([math.sqrt(5.0) * radius * np.cos(t),
+                                      -radius + math.sqrt(5.0) * radius * np.sin(t)])
+    local[200:210] = 0.0
+    c, s = np.cos(configs[:, 2]), np.sin(configs[:, 2])
+    points = configs[:, :2] + np.column_stack([c * local[:, 0] - s * local[:, 1],
+                                               s * local[:, 0] + c * local[:, 1]])
+    got = np.empty((600, 3))
+    rs_kernels.point_config_gradients(configs, points, radius, got)
+    want = rs.point_distance(configs, points, radius).gradient_config
+    # the gradient of j2 grows as 1/sin v near C_5's axis: relative to its size
+    assert np.all(np.abs(got - want) <= 1e-9 * (np.abs(want) + 1.0))
+    assert np.mean(np.all(np.abs(got - want) <= 1e-12 * (np.abs(want) + 1.0), axis=1)) > 0.95
 
 
 @pytest.mark.parametrize("radius", RADII)
