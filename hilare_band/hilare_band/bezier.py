@@ -125,7 +125,7 @@ class BezierCurve:
         pts = np.array(self.points, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
             raise ValueError(f"a Bézier curve needs (n+1 >= 2, 2) control points, got {pts.shape}")
-        if not np.all(np.isfinite(pts)):
+        if not np.isfinite(pts).all():
             raise ValueError("Bézier control points must be finite")
         pts.setflags(write=False)
         object.__setattr__(self, "points", pts)
@@ -243,11 +243,12 @@ class BezierCurve:
 
 def six_point_parameters(theta: float) -> tuple[float, float]:
     """α/tan(θ/2) and γ/tan(θ/2) for a 6-point arc of angle θ (table, linear in θ)."""
-    table = SIX_POINT_TABLE
-    return (
-        float(np.interp(theta, table[:, 0], table[:, 1])),
-        float(np.interp(theta, table[:, 0], table[:, 2])),
-    )
+    angles, alphas, gammas = _SIX_POINT_COLUMNS
+    return float(np.interp(theta, angles, alphas)), float(np.interp(theta, angles, gammas))
+
+
+_SIX_POINT_COLUMNS = tuple(np.ascontiguousarray(column) for column in SIX_POINT_TABLE.T)
+"""The table's columns, contiguous as np.interp wants them (else it copies them per call)."""
 
 
 def arc_curve(
@@ -261,20 +262,22 @@ def arc_curve(
     """
     if not 0.0 < angle < math.pi:
         raise ValueError(f"an arc to approximate must sweep (0, π) rad, got {angle!r}")
-    p0 = np.asarray(start, dtype=np.float64)
-    p_end = np.asarray(end, dtype=np.float64)
-    t0 = np.asarray(tangent_start, dtype=np.float64)
-    t1 = np.asarray(tangent_end, dtype=np.float64)
+    # on floats: the same arithmetic as on the 2-vectors, without the array overhead
+    x0, y0 = np.asarray(start, dtype=np.float64).tolist()
+    x1, y1 = np.asarray(end, dtype=np.float64).tolist()
+    u0, v0 = np.asarray(tangent_start, dtype=np.float64).tolist()
+    u1, v1 = np.asarray(tangent_end, dtype=np.float64).tolist()
     half = radius * math.tan(0.5 * angle)
     if approximation is Approximation.FOUR_POINTS:
         # α = β = R tan(θ/2): p_1 = p_2 at the tangents' intersection (7.12 with κ_i = κ_f = 0)
-        return BezierCurve(np.array([p0, p0 + half * t0, p_end - half * t1, p_end]))
-    a_ratio, g_ratio = six_point_parameters(angle)
-    a, g = a_ratio * half, g_ratio * half
-    return BezierCurve(
-        np.array([p0, p0 + a * t0, p0 + (a + g) * t0, p_end - (a + g) * t1, p_end - a * t1,
-                  p_end])
-    )
+        distances: tuple[float, ...] = (half,)
+    else:
+        a_ratio, g_ratio = six_point_parameters(angle)
+        a, g = a_ratio * half, g_ratio * half
+        distances = (a, a + g)
+    points = [[x0, y0], *([x0 + d * u0, y0 + d * v0] for d in distances),
+              *([x1 - d * u1, y1 - d * v1] for d in reversed(distances)), [x1, y1]]
+    return BezierCurve(np.array(points))
 
 
 @dataclass(frozen=True)

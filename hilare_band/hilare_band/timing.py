@@ -755,6 +755,10 @@ CLUSTER_WINGS = (-0.02, 0.02)
 """Two more candidates at ±2 % of the prediction: a missed cluster still shrinks the
 bracket around it, and the next secant step works on close points."""
 
+EXACT_CLUSTER_OFFSETS = (-0.45, 0.45)
+"""The first batch's candidates from rest to rest, where the load is proportional to φ_m and
+the prediction from the cap exact: the two neighbours astride it."""
+
 
 @dataclass
 class _Probe:
@@ -817,7 +821,7 @@ class _LawSearch:
                 return probe
         return None
 
-    def refine(self, probes: Sequence[_Probe]) -> Optional[_Probe]:
+    def refine(self, probes: Sequence[_Probe], proportional: bool = False) -> Optional[_Probe]:
         """The largest feasible φ_m found above the checked ``probes``, to the bisection's
         guarantee: on return some infeasible rate lies within ``RATE_TOLERANCE`` above it
         (hi − lo <= RATE_TOLERANCE·hi, hi infeasible or the cap). None if no probe is
@@ -826,28 +830,38 @@ class _LawSearch:
         The bracket is the largest feasible candidate and the next one checked above it (the
         greatest must be infeasible). Then bracketing regula falsi on ``load − 1`` in
         batches: each batch holds a cluster around the predicted root
-        (:data:`CLUSTER_OFFSETS`, which usually ends the search), two wings and the midpoint
-        (so the bracket at least halves, as a bisection step does).
+        (:data:`CLUSTER_OFFSETS`, which usually ends the search) and two wings; after a batch
+        that did not halve the bracket, the midpoint too (so that it halves at least every
+        other batch). ``proportional``: the load is proportional to φ_m (from rest to rest),
+        the first prediction exact, and the first batch only its two neighbours.
         """
         known = sorted(probes, key=lambda probe: probe.phi_m)
         bracket = _feasibility_change(known)
         if bracket is None:
             return None
         lo, hi = bracket
-        for _ in range(REFINE_BATCHES):
-            if hi.phi_m - lo.phi_m <= RATE_TOLERANCE * hi.phi_m:
+        halved = True
+        for batch_index in range(REFINE_BATCHES):
+            width = hi.phi_m - lo.phi_m
+            if width <= RATE_TOLERANCE * hi.phi_m:
                 break
             guess = _predicted_root(lo, hi, known)
             spacing = RATE_TOLERANCE * guess
-            candidates = {0.5 * (lo.phi_m + hi.phi_m)}
-            candidates.update(guess + offset * spacing for offset in CLUSTER_OFFSETS)
-            candidates.update(guess * (1.0 + wing) for wing in CLUSTER_WINGS)
+            if batch_index == 0 and proportional:
+                candidates = {guess + offset * spacing for offset in EXACT_CLUSTER_OFFSETS}
+            else:
+                candidates = {guess + offset * spacing for offset in CLUSTER_OFFSETS}
+                candidates.update(guess * (1.0 + wing) for wing in CLUSTER_WINGS)
+            if not halved:
+                # the prediction is off: a bisection step as well (as Brent's method does)
+                candidates.add(0.5 * (lo.phi_m + hi.phi_m))
             inside = sorted(c for c in candidates if lo.phi_m < c < hi.phi_m)
             batch = self.probe(inside)
             known += batch
             bracket = _feasibility_change([lo, *batch, hi])
             assert bracket is not None  # lo is feasible
             lo, hi = bracket
+            halved = hi.phi_m - lo.phi_m <= 0.5 * width
         return lo
 
 
@@ -977,7 +991,7 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
         # the rest of the scan, which then mostly fails throughout: screened on a subset
         first = search.first_feasible(scan[scan_checked:], prescreen=True)
         probes = [fastest] if first is None else [fastest, first]
-    found = search.refine(probes)
+    found = search.refine(probes, proportional=floor == 0.0)
     if found is None or found.law is None:
         raise InfeasibleTimingError(
             f"no {opts.law.value} law meets the limits from {v_start:.3g} to "
