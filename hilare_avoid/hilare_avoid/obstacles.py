@@ -5,7 +5,9 @@ robot frame ``R_r`` (x forward, origin at the mid-axle). The distance ``d`` of e
 smallest distance from the robot **body** to the obstacle (digest §3.3 notes); Hilare2's body is
 an axis-aligned rectangle ``[−back, front] × [−half_width, half_width]`` in ``R_r``.
 
-The distances are vectorised over obstacles: this is the hot loop of every Avoid cycle.
+The distances are vectorised over obstacles: this is the hot loop of every Avoid cycle. The
+cycle's segment pass (:func:`segment_geometry`) is a compiled loop (numba) over the same
+formulas, the vectorised functions being its reference.
 """
 
 from __future__ import annotations
