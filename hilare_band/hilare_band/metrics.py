@@ -469,6 +469,18 @@ class ReedsSheppMetric:
         not solved again."""
         pa, qa = _pairs(p, q)
         step = np.array([1.0, 1.0, 1.0 / self.turning_radius]) * FD_STEP * self.turning_radius
+        # compiled, pair by pair: the values of _fd_gradients(_wanted) on self._distance
+        return reeds_shepp.distance_gradients(pa, qa, self.turning_radius, step, wanted_p,
+                                              wanted_q, known)
+
+    def distance_gradients_numpy(
+        self, p: ArrayLike, q: ArrayLike, wanted_p: Optional[BoolArray] = None,
+        wanted_q: Optional[BoolArray] = None, known: Optional[FloatArray] = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`distance_gradients` by batched calls of :func:`reeds_shepp.distance` (the
+        reference of the kernel)."""
+        pa, qa = _pairs(p, q)
+        step = np.array([1.0, 1.0, 1.0 / self.turning_radius]) * FD_STEP * self.turning_radius
         if wanted_p is None and wanted_q is None and known is None:
             return _fd_gradients(pa, qa, step, self._distance)
         return _fd_gradients_wanted(pa, qa, step, self._distance, wanted_p, wanted_q, known)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -480,6 +481,32 @@ def distance(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
     out = np.empty(pa.shape[0])
     rs_kernels.rs_distance(pa, qa, float(radius), out)
     return out
+
+
+def distance_gradients(
+    p: FloatArray, q: FloatArray, radius: float, step: FloatArray,
+    wanted_p: Optional[NDArray[np.bool_]] = None, wanted_q: Optional[NDArray[np.bool_]] = None,
+    known: Optional[FloatArray] = None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``d_cc`` of the pairs (N, 3) and its forward differences (N, 3) on both ends with the
+    steps ``step`` (3,), compiled (:func:`rs_kernels.rs_distance_gradients`).
+
+    ``wanted_p``/``wanted_q``: (N, 3) masks of the partials to compute (default all), NaN
+    elsewhere; ``known``: the distances of the first pairs, taken as given. Each value is
+    what :func:`distance` gives for the shifted pair (each pair is solved on its own).
+    """
+    pa, qa = _kernel_pairs(p, q, radius)
+    n = pa.shape[0]
+    masks = [np.ones((n, 3), dtype=np.bool_) if w is None else
+             np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=np.bool_), (n, 3)))
+             for w in (wanted_p, wanted_q)]
+    given = np.empty(0) if known is None else np.ascontiguousarray(known, dtype=np.float64)
+    dist = np.empty(n)
+    grad_p, grad_q = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
+    rs_kernels.rs_distance_gradients(pa, qa, float(radius),
+                                     np.ascontiguousarray(step, dtype=np.float64), masks[0],
+                                     masks[1], given, dist, grad_p, grad_q)
+    return dist, grad_p, grad_q
 
 
 def distance_numpy(p: ArrayLike, q: ArrayLike, radius: float) -> FloatArray:
@@ -998,6 +1025,7 @@ __all__ = [
     "PointDistance",
     "ReedsSheppPaths",
     "distance",
+    "distance_gradients",
     "distance_numpy",
     "interpolate",
     "interpolate_numpy",

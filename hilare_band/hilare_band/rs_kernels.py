@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from hilare.models.geometry import FloatArray
 
 NDArrayInt = NDArray[np.int64]
+NDArrayBool = NDArray[np.bool_]
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -73,6 +74,18 @@ def _non_negative(x: float) -> float:
     return 0.0 if x < 0.0 else x
 
 
+LOWER_BOUND_SLACK = 1e-6
+"""Margin (times the turning radius, plus 1e-9 relative) by which an exact lower bound of a
+length must exceed a computed length for the kernels to skip an evaluation: far above the
+closed forms' rounding (acos near 1 amplifies an ulp of its argument to ~1e-8)."""
+
+
+@njit(cache=True)
+def _above(lower_bound: float, length: float, scale: float) -> bool:
+    """Whether a lower bound shows a value strictly greater than ``length``, rounding aside."""
+    return lower_bound > length + 1e-9 * abs(length) + LOWER_BOUND_SLACK * scale
+
+
 @njit(cache=True)
 def _store(lengths: FloatArray, free: FloatArray, slot: int, ok: bool, t: float, u: float,
            v: float, total: float) -> float:
@@ -106,97 +119,104 @@ def rs_candidates(x: float, y: float, phi: float, lengths: FloatArray, free: Flo
     (candidates 4k..4k+3) and 8.3, 8.9, 8.10 also on the backward ones (§6.2). ``work``:
     (5, 8) scratch space.
 
-    The CSC words (8.1, 8.2) come first; a later candidate stops as soon as its domain
-    fails or a partial sum of its length (|u| plus its fixed quarter turns, then |t| too)
-    exceeds the least length so far: a float sum of non-negative terms is no less than any
-    of its partial sums, so a skipped candidate is strictly longer than the least one and
-    the least length and its first index are those of the full evaluation.
+    The words L+S+L+ (8.1) come first; a later candidate stops as soon as its domain fails
+    or a lower bound of its length exceeds the least length so far (by the margin
+    :data:`LOWER_BOUND_SLACK`): |u| plus its fixed quarter turns plus the distance to 2πZ
+    of the heading its free arcs t and v must make up together (|t| + |v| >= |t ± v|, and
+    t ± v is fixed modulo 2π by the formula, e.g. t + v ≡ φ + u in 8.3). A skipped
+    candidate is longer than the least one, so the least length and its first index are
+    those of the full evaluation; its pieces are set to 0.
     """
     cos_p = math.cos(phi)
     sin_p = math.sin(phi)
     xb = x * cos_p + y * sin_p
     yb = x * sin_p - y * cos_p
-    xs, ys, ps, norm_ms, bearing_ms = work[0], work[1], work[2], work[3], work[4]
+    norm_ms, bearing_ms = work[0], work[1]
     best = np.inf
-    for k in range(8):
-        forward = k < 4
-        xk = _FLIP_X[k] * (x if forward else xb)
-        yk = _FLIP_Y[k] * (y if forward else yb)
+    # 8.1: L+ S+ L+ on the forward transforms
+    for k in range(4):
+        xk = _FLIP_X[k] * x
+        yk = _FLIP_Y[k] * y
         pk = _FLIP_PHI[k] * phi
         sk = _FLIP_PHI[k] * sin_p  # sin is odd: sin(−φ) = −sin φ, bit for bit
-        xs[k] = xk
-        ys[k] = yk
-        ps[k] = pk
         # the goal seen from the centre of the turning circle at the goal
         xi_m = xk - sk
         eta_m = yk - 1.0 + cos_p
-        norm_ms[k] = math.hypot(xi_m, eta_m)
-        bearing_ms[k] = math.atan2(eta_m, xi_m)
-        if not forward:
-            continue
-        # 8.1: L+ S+ L+
-        u = norm_ms[k]
-        t = bearing_ms[k]
+        u = norm_ms[k] = math.hypot(xi_m, eta_m)
+        t = bearing_ms[k] = math.atan2(eta_m, xi_m)
         v = _mod2pi(pk - t)
         ok = t >= -ZERO and v >= -ZERO
         best = min(best, _store(lengths, free, k, ok, t, u, v, abs(t) + abs(u) + abs(v)))
-        # 8.2: L+ S+ R+
-        xi_p = xk + sk
-        eta_p = yk - 1.0 - cos_p
-        square_p = xi_p * xi_p + eta_p * eta_p
-        if not square_p >= 4.0:
-            _skip(lengths, free, 4 + k)
-            continue
-        u = math.sqrt(_non_negative(square_p - 4.0))
-        t = _mod2pi(math.atan2(eta_p, xi_p) + math.atan2(2.0, u))
-        v = _mod2pi(t - pk)
-        ok = t >= -ZERO and v >= -ZERO
-        best = min(best, _store(lengths, free, 4 + k, ok, t, u, v, abs(t) + abs(u) + abs(v)))
     for k in range(8):
         forward = k < 4
         j = k if forward else k - 4
-        xk = xs[k]
-        yk = ys[k]
-        pk = ps[k]
+        xk = _FLIP_X[k] * (x if forward else xb)
+        yk = _FLIP_Y[k] * (y if forward else yb)
+        pk = _FLIP_PHI[k] * phi
         sk = _FLIP_PHI[k] * sin_p
-        norm_m = norm_ms[k]
-        bearing_m = bearing_ms[k]
+        xi_m = xk - sk
+        eta_m = yk - 1.0 + cos_p
+        if forward:
+            norm_m = norm_ms[k]
+            bearing_m = bearing_ms[k]
+        else:
+            norm_m = math.hypot(xi_m, eta_m)
+            bearing_m = np.nan  # computed when a formula needs it
         xi_p = xk + sk
         eta_p = yk - 1.0 - cos_p
-        # 8.3 / 8.4: L+ R- L (CCC), forward (8..11) and backward (12..15)
+        square_p = xi_p * xi_p + eta_p * eta_p
+        heading_gap = abs(_mod2pi(pk))  # t − v ≡ φ in 8.2, 8.8, 8.11
+        if forward:
+            # 8.2: L+ S+ R+
+            slot = 4 + j
+            u = math.sqrt(_non_negative(square_p - 4.0))
+            if square_p >= 4.0 and not _above(u + heading_gap, best, 1.0):
+                t = _mod2pi(math.atan2(eta_p, xi_p) + math.atan2(2.0, u))
+                v = _mod2pi(t - pk)
+                ok = t >= -ZERO and v >= -ZERO
+                best = min(best, _store(lengths, free, slot, ok, t, u, v,
+                                        abs(t) + abs(u) + abs(v)))
+            else:
+                _skip(lengths, free, slot)
+        # 8.3 / 8.4: L+ R- L (CCC), forward (8..11) and backward (12..15); t + v ≡ φ + u
         slot = (8 if forward else 12) + j
         if norm_m <= 4.0:
             u = -2.0 * math.asin(_clip_unit(0.25 * norm_m))
-            t = _mod2pi(bearing_m + 0.5 * u + PI)
-            if u <= ZERO and t >= -ZERO and not abs(t) + abs(u) > best:
+            if u <= ZERO and not _above(abs(u) + abs(_mod2pi(pk + u)), best, 1.0):
+                if math.isnan(bearing_m):
+                    bearing_m = math.atan2(eta_m, xi_m)
+                t = _mod2pi(bearing_m + 0.5 * u + PI)
                 v = _mod2pi(pk - t + u)
-                best = min(best, _store(lengths, free, slot, True, t, u, v,
+                ok = t >= -ZERO
+                best = min(best, _store(lengths, free, slot, ok, t, u, v,
                                         abs(t) + abs(u) + abs(v)))
             else:
                 _skip(lengths, free, slot)
         else:
             _skip(lengths, free, slot)
-        # 8.9: L+ R- S- L- (CCSC with a quarter turn), 24.. forward, 32.. backward
+        # 8.9: L+ R- S- L- (CCSC with a quarter turn), 24.. forward, 32.. backward;
+        # t + v ≡ φ − π/2
         slot = (24 if forward else 32) + j
         rho = norm_m
-        if rho >= 2.0:
-            r = math.sqrt(_non_negative(rho * rho - 4.0))
-            u = 2.0 - r
-            if u <= ZERO and not abs(u) + HALF_PI > best:
-                t = _mod2pi(bearing_m + math.atan2(r, -2.0))
-                v = _mod2pi(pk - HALF_PI - t)
-                ok = t >= -ZERO and v <= ZERO
-                best = min(best, _store(lengths, free, slot, ok, t, u, v,
-                                        abs(t) + abs(u) + abs(v) + HALF_PI))
-            else:
-                _skip(lengths, free, slot)
+        r = math.sqrt(_non_negative(rho * rho - 4.0))
+        u = 2.0 - r
+        if (rho >= 2.0 and u <= ZERO
+                and not _above(abs(u) + HALF_PI + abs(_mod2pi(pk - HALF_PI)), best, 1.0)):
+            if math.isnan(bearing_m):
+                bearing_m = math.atan2(eta_m, xi_m)
+            t = _mod2pi(bearing_m + math.atan2(r, -2.0))
+            v = _mod2pi(pk - HALF_PI - t)
+            ok = t >= -ZERO and v <= ZERO
+            best = min(best, _store(lengths, free, slot, ok, t, u, v,
+                                    abs(t) + abs(u) + abs(v) + HALF_PI))
         else:
             _skip(lengths, free, slot)
-        # 8.10: L+ R- S- R-, 28.. forward, 36.. backward
+        # 8.10: L+ R- S- R-, 28.. forward, 36.. backward; v − t ≡ π/2 − φ
         slot = (28 if forward else 36) + j
         rho = math.hypot(-eta_p, xi_p)
         u = 2.0 - rho
-        if rho >= 2.0 and u <= ZERO and not abs(u) + HALF_PI > best:
+        if (rho >= 2.0 and u <= ZERO
+                and not _above(abs(u) + HALF_PI + abs(_mod2pi(HALF_PI - pk)), best, 1.0)):
             t = math.atan2(xi_p, -eta_p)
             v = _mod2pi(t + HALF_PI - pk)
             ok = t >= -ZERO and v <= ZERO
@@ -206,11 +226,13 @@ def rs_candidates(x: float, y: float, phi: float, lengths: FloatArray, free: Flo
             _skip(lengths, free, slot)
         if not forward:
             continue
-        # 8.7: L+ R+ L- R- (the middle arcs u and −u); its domain needs |ξ, η| <= 2
-        rho = 0.25 * (2.0 + rho)  # ρ of 8.10 is hypot(ξ+, η+) (hypot ignores signs)
+        # 8.7: L+ R+ L- R- (the middle arcs u and −u); t − v ≡ 2u + φ. ρ of 8.10 is
+        # hypot(ξ+, η+) (hypot ignores signs and order)
+        slot = 16 + j
+        rho = 0.25 * (2.0 + rho)
         if rho <= 1.0:
             u = math.acos(_clip_unit(rho))
-            if not 2.0 * abs(u) > best:
+            if not _above(2.0 * abs(u) + abs(_mod2pi(2.0 * u + pk)), best, 1.0):
                 vm = -u
                 delta = _mod2pi(u - vm)
                 cos_u = math.cos(u)
@@ -222,17 +244,18 @@ def rs_candidates(x: float, y: float, phi: float, lengths: FloatArray, free: Flo
                 t = _mod2pi(t1 + PI if t2 < 0.0 else t1)
                 v = _mod2pi(t - u + vm - pk)
                 ok = t >= -ZERO and v <= ZERO
-                best = min(best, _store(lengths, free, 16 + j, ok, t, u, v,
+                best = min(best, _store(lengths, free, slot, ok, t, u, v,
                                         abs(t) + 2.0 * abs(u) + abs(v)))
             else:
-                _skip(lengths, free, 16 + j)
+                _skip(lengths, free, slot)
         else:
-            _skip(lengths, free, 16 + j)
+            _skip(lengths, free, slot)
         # 8.8: L+ R- L- R+ (the middle arcs u and u): δ = 0, cos δ = 1, sin δ = 0
+        slot = 20 + j
         rho = (20.0 - xi_p * xi_p - eta_p * eta_p) / 16.0
         if rho >= 0.0 and rho <= 1.0:
             u = -math.acos(_clip_unit(rho))
-            if u >= -HALF_PI and not 2.0 * abs(u) > best:
+            if u >= -HALF_PI and not _above(2.0 * abs(u) + heading_gap, best, 1.0):
                 cos_u = math.cos(u)
                 a = math.sin(u)
                 b = cos_u - 1.0 - 1.0
@@ -241,24 +264,25 @@ def rs_candidates(x: float, y: float, phi: float, lengths: FloatArray, free: Flo
                 t = _mod2pi(t1 + PI if t2 < 0.0 else t1)
                 v = _mod2pi(t - u + u - pk)
                 ok = t >= -ZERO and v >= -ZERO
-                best = min(best, _store(lengths, free, 20 + j, ok, t, u, v,
+                best = min(best, _store(lengths, free, slot, ok, t, u, v,
                                         abs(t) + 2.0 * abs(u) + abs(v)))
             else:
-                _skip(lengths, free, 20 + j)
+                _skip(lengths, free, slot)
         else:
-            _skip(lengths, free, 20 + j)
+            _skip(lengths, free, slot)
         # 8.11: L+ R- S- L- R+ (two quarter turns)
+        slot = 40 + j
         rho = math.hypot(xi_p, eta_p)
         u = 4.0 - math.sqrt(_non_negative(rho * rho - 4.0))
-        if rho >= 2.0 and u <= ZERO and not abs(u) + PI > best:
+        if rho >= 2.0 and u <= ZERO and not _above(abs(u) + PI + heading_gap, best, 1.0):
             t = _mod2pi(math.atan2((4.0 - u) * xi_p - 2.0 * eta_p,
                                    -2.0 * xi_p + (u - 4.0) * eta_p))
             v = _mod2pi(t - pk)
             ok = t >= -ZERO and v >= -ZERO
-            best = min(best, _store(lengths, free, 40 + j, ok, t, u, v,
+            best = min(best, _store(lengths, free, slot, ok, t, u, v,
                                     abs(t) + abs(u) + abs(v) + PI))
         else:
-            _skip(lengths, free, 40 + j)
+            _skip(lengths, free, slot)
 
 
 @njit(cache=True)
@@ -292,6 +316,61 @@ def rs_distance(p: FloatArray, q: FloatArray, radius: float, out: FloatArray) ->
         x, y, phi = _relative(p, q, i, radius)
         rs_candidates(x, y, phi, lengths, free, work)
         out[i] = lengths[_first_least(lengths)] * radius
+
+
+@njit(cache=True)
+def _pair_length(p: FloatArray, q: FloatArray, i: int, moved: int, shift: float,
+                 radius: float, lengths: FloatArray, free: FloatArray, work: FloatArray
+                 ) -> float:
+    """d_cc of the pair i with coordinate ``moved`` (0-2 of p, 3-5 of q, −1 none) shifted by
+    ``shift`` (a finite-difference step: the value is p_k + h, as numpy's ``+=``)."""
+    px, py, pt = p[i, 0], p[i, 1], p[i, 2]
+    qx, qy, qt = q[i, 0], q[i, 1], q[i, 2]
+    if moved == 0:
+        px += shift
+    elif moved == 1:
+        py += shift
+    elif moved == 2:
+        pt += shift
+    elif moved == 3:
+        qx += shift
+    elif moved == 4:
+        qy += shift
+    elif moved == 5:
+        qt += shift
+    dx = qx - px
+    dy = qy - py
+    c = math.cos(pt)
+    s = math.sin(pt)
+    rs_candidates((c * dx + s * dy) / radius, (-s * dx + c * dy) / radius, qt - pt, lengths,
+                  free, work)
+    return lengths[_first_least(lengths)] * radius
+
+
+@njit(cache=True)
+def rs_distance_gradients(p: FloatArray, q: FloatArray, radius: float, step: FloatArray,
+                          wanted_p: NDArrayBool, wanted_q: NDArrayBool, known: FloatArray,
+                          dist: FloatArray, grad_p: FloatArray, grad_q: FloatArray) -> None:
+    """d_cc (N,) of the pairs and its forward differences (N, 3) on both ends, the wanted
+    entries only (the others are left as they are), as metrics._fd_gradients_wanted:
+    (d(p + h·e_k, q) − d(p, q))/h. ``known``: d of the first pairs, taken as given."""
+    lengths = np.empty(CANDIDATES)
+    free = np.empty((3, CANDIDATES))
+    work = np.empty((5, 8))
+    given = known.shape[0]
+    for i in range(p.shape[0]):
+        if i < given:
+            d0 = known[i]
+        else:
+            d0 = _pair_length(p, q, i, -1, 0.0, radius, lengths, free, work)
+        dist[i] = d0
+        for k in range(3):
+            if wanted_p[i, k]:
+                d = _pair_length(p, q, i, k, step[k], radius, lengths, free, work)
+                grad_p[i, k] = (d - d0) / step[k]
+            if wanted_q[i, k]:
+                d = _pair_length(p, q, i, 3 + k, step[k], radius, lengths, free, work)
+                grad_q[i, k] = (d - d0) / step[k]
 
 
 @njit(cache=True)
@@ -486,18 +565,6 @@ def segment_candidates(ax: float, ay: float, bx: float, by: float, r: float,
         # a degenerate segment is a point: its first end is the only candidate
         for m in range(1, SEGMENT_CANDIDATES):
             out[m] = np.nan
-
-
-LOWER_BOUND_SLACK = 1e-6
-"""Margin (times the turning radius, plus 1e-9 relative) by which an exact lower bound of a
-length must exceed a computed length for the kernels to skip an evaluation: far above the
-closed forms' rounding (acos near 1 amplifies an ulp of its argument to ~1e-8)."""
-
-
-@njit(cache=True)
-def _above(lower_bound: float, length: float, scale: float) -> bool:
-    """Whether a lower bound shows a value strictly greater than ``length``, rounding aside."""
-    return lower_bound > length + 1e-9 * abs(length) + LOWER_BOUND_SLACK * scale
 
 
 @njit(cache=True)

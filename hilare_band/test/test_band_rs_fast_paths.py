@@ -39,6 +39,8 @@ def use_numpy_paths(patch: pytest.MonkeyPatch) -> None:
                  "segment_distance_detailed"):
         patch.setattr(rs, name, getattr(rs, f"{name}_numpy"))
     patch.setattr(ReedsSheppMetric, "free_radius", ReedsSheppMetric.free_radius_numpy)
+    patch.setattr(ReedsSheppMetric, "distance_gradients",
+                  ReedsSheppMetric.distance_gradients_numpy)
 
 # -- reference: the Reeds–Shepp code before the fast paths (fb18722) ----------------------------
 
@@ -602,7 +604,9 @@ def test_wanted_differences_equal_the_full_batch(metric: ReedsSheppMetric | Diff
 
 def test_a_given_distance_is_not_solved_again(monkeypatch: pytest.MonkeyPatch) -> None:
     """Reeds–Shepp differences with known distances solve the other pairs only (a wrong
-    known value shows in the result: it is taken as given)."""
+    known value shows in the result: it is taken as given); numpy paths (the compiled one:
+    test_rs_kernels.py)."""
+    use_numpy_paths(monkeypatch)
     metric = ReedsSheppMetric(0.5)
     rng = np.random.default_rng(31)
     p, q = _configs(rng, 50), _configs(rng, 50)

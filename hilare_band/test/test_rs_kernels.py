@@ -29,7 +29,7 @@ from hilare.models.geometry import FloatArray
 from hilare.models.robot import load_profile
 from hilare_band import reeds_shepp as rs
 from hilare_band import rs_kernels
-from hilare_band.metrics import ReedsSheppMetric
+from hilare_band.metrics import FD_STEP, ReedsSheppMetric
 from hilare_band.obstacles import ObstacleSet
 
 TOLERANCE = 1e-12
@@ -99,6 +99,41 @@ def test_shortest_paths_kernel_matches_numpy(radius: float) -> None:
     assert np.all(_angle_gap(ends[:, 2], q[:, 2]) <= 1e-9)
     # distance and shortest_paths share the solver: the same lengths bit for bit
     assert np.array_equal(got.length, rs.distance(p, q, radius))
+
+
+@pytest.mark.parametrize("radius", RADII)
+def test_distance_differences_kernel_matches_numpy(radius: float) -> None:
+    """The finite-difference gradients of d_cc (wanted partials, known first distances): the
+    same masks; distances to 1e-12, differences to what 1e-12 on the distances allows
+    (2e-12·(d + R)/step); the known distances are taken as given."""
+    rng = np.random.default_rng(48)
+    p, q = _all_pairs(rng, 600, radius)
+    n = p.shape[0]
+    wanted_p, wanted_q = rng.random((n, 3)) < 0.6, rng.random((n, 3)) < 0.4
+    wanted_q[:50] = False
+    metric = ReedsSheppMetric(radius)
+    h = FD_STEP * radius
+    for known in (None, rs.distance_numpy(p[:120], q[:120], radius)):
+        got = metric.distance_gradients(p, q, wanted_p, wanted_q, known=known)
+        want = metric.distance_gradients_numpy(p, q, wanted_p, wanted_q, known=known)
+        assert _close(got[0], want[0], radius)
+        allowed = 2e-12 * (want[0][:, None] + radius) / np.array([h, h, FD_STEP])
+        for g, w, wanted in ((got[1], want[1], wanted_p), (got[2], want[2], wanted_q)):
+            assert np.array_equal(np.isnan(g), ~wanted)
+            assert np.all(np.abs(g[wanted] - w[wanted]) <= np.broadcast_to(allowed, g.shape)[
+                wanted])
+    # every partial without masks; a wrong known distance shows (it is not solved again)
+    full = metric.distance_gradients(p, q)
+    assert not np.any(np.isnan(full[1])) and not np.any(np.isnan(full[2]))
+    wrong = rs.distance(p[:20], q[:20], radius) + 1.0
+    d, gp, _ = metric.distance_gradients(p, q, wanted_p, wanted_q, known=wrong)
+    assert np.array_equal(d[:20], wrong)
+    assert np.array_equal(d[20:], full[0][20:])
+    moved = p[:20].copy()
+    moved[:, 0] += h
+    shifted = rs.distance(moved, q[:20], radius)
+    rows = wanted_p[:20, 0]
+    assert np.array_equal(gp[:20][rows, 0], ((shifted - wrong) / h)[rows])
 
 
 @pytest.mark.parametrize("radius", RADII)
