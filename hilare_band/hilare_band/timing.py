@@ -14,14 +14,17 @@ speed ``ω = κ|BP'|φ' <= ω_m``. Three laws (Fig. 7.6):
 * ``SPLINE3``: three pieces, the middle one linear (cruise at φ_m) for a share p of the time
   (7.21-7.23), with the degenerate-case constant b of (7.25).
 
-The acceleration bounds are "similar" in the thesis (no formula): here φ_m is lowered by
-bisection until the sampled linear and angular accelerations ``a = d|BP'|/dt φ'² + |BP'| φ''``,
-``α = dΩ/dt φ'² + Ω φ''`` (Ω = κ|BP'|) respect a_m and α_m.
+The acceleration bounds are "similar" in the thesis (no formula): here φ_m is lowered until
+the sampled linear and angular accelerations ``a = d|BP'|/dt φ'² + |BP'| φ''``,
+``α = dΩ/dt φ'² + Ω φ''`` (Ω = κ|BP'|) respect a_m and α_m, to the guarantee of a bisection
+(a feasible rate within RATE_TOLERANCE of an infeasible one above it, or the cap).
 
 Speed (the Band codel runs these searches dozens of times per step): the candidate laws of a
-search are checked in batches, one array pass per batch, taking exactly the steps of one check
-per candidate; the cubic's duration is bracketed by its closed form; a geometry remembers its
-answers. Every result equals that of the plain implementation, bit for bit
+search are checked in batches, one array pass per batch; the rate is refined by a bracketing
+regula falsi steered by the laws' *load* (exactly proportional to φ_m from rest to rest), which
+usually ends in one batch after the first; the cubic's duration comes from its closed form; a
+curve keeps its rate table and a geometry its answers. The tables and checks equal those of
+the plain implementation bit for bit, the searches' results within their tolerances
 (``test_bezier_timing_fast_paths``).
 
 Turns on the spot (zero turning radius) use the same laws on the heading (rate |Δθ|, limits
@@ -704,16 +707,16 @@ def _limit_ratios(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLik
     return peaks, bounds
 
 
+LIMIT_CHECK_SLACK = 1e-6
+"""Relative slack of the limit checks of the φ_m search."""
+
+
 def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
-                 slack: float = 1e-6, stride: int = 1) -> FloatArray:
+                 slack: float = LIMIT_CHECK_SLACK, stride: int = 1) -> FloatArray:
     """For each law, whether its sampled profile on ``geometry`` respects the four limits
     (each peak of :func:`_limit_ratios` within its bound, ``slack`` relative)."""
     peaks, bounds = _limit_ratios(geometry, laws, limits, stride)
     return np.asarray((peaks <= bounds * (1 + slack)).all(axis=0))
-
-
-LIMIT_CHECK_SLACK = 1e-6
-"""Relative slack of the limit checks of the φ_m search."""
 
 
 def _laws_within_and_load(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
@@ -745,7 +748,8 @@ INNER_FRACTIONS = (0.5, 0.75, 0.9)
 zero (the refined rate's quartiles there, on the bench's pieces, are 0.46, 0.63, 0.81)."""
 
 REFINE_BATCHES = 40
-"""At most this many batches of the φ_m refinement (each one at least halves the bracket)."""
+"""At most this many batches of the φ_m refinement (the bracket halves at least every other
+batch)."""
 
 CLUSTER_OFFSETS = (-1.35, -0.45, 0.45, 1.35)
 """Candidates around a predicted root, in units of RATE_TOLERANCE·φ: 0.9 apart, so that two
@@ -986,7 +990,7 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
     if head[1].law is not None:
         probes = [fastest, head[1], *head[2 + scan_checked:]]
     elif scan_checked and head[2].law is not None:
-        probes = [fastest, head[2]]
+        probes = [fastest, *head[2:]]
     else:
         # the rest of the scan, which then mostly fails throughout: screened on a subset
         first = search.first_feasible(scan[scan_checked:], prescreen=True)

@@ -12,7 +12,7 @@ within 1e-9 relative (its closed form instead of the bisection).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Optional
 
 import numpy as np
@@ -44,6 +44,8 @@ from hilare_band.timing import (
 from hilare_band.timing import _evaluate_laws as evaluate_laws
 from hilare_band.timing import _law as law_of
 from hilare_band.timing import _laws_within as laws_within
+from hilare_band.timing import _LawSearch as LawSearch
+from hilare_band.timing import _Probe as Probe
 
 HILARE2 = load_profile("hilare2").limits
 RATE_TOLERANCE = 2e-3
@@ -335,7 +337,8 @@ def test_cubic_law_is_the_plain_bisection_within_its_tolerance() -> None:
 def assert_within_limits(piece: TimedPiece, limits: KinematicLimits) -> None:
     """The checked samples (those of the search) and a profile 12 times finer respect v_m,
     ω_m, a_m and α_m (the finer one to the sampling's resolution)."""
-    table = reference_rate_table(piece.geometry)  # type: ignore[arg-type]
+    assert isinstance(piece.geometry, CurveGeometry)
+    table = reference_rate_table(piece.geometry)
     assert reference_within(piece, table, limits)
     profile = piece.profile(12 * (SAMPLES - 1) + 1)
     assert np.max(np.abs(profile.v)) <= limits.v_max * (1 + 1e-6)
@@ -431,6 +434,55 @@ def test_the_refinement_brackets_a_change_of_feasibility() -> None:
                 TimedPiece(geometry, faster, v_start, 0.0, above), table, HILARE2)
             bracketed += 1
     assert bracketed > 20
+
+
+class ThresholdSearch(LawSearch):
+    """The refinement alone: rates up to ``threshold`` are feasible, and ``load`` steers."""
+
+    def __init__(self, threshold: float, load: Callable[[float], Optional[float]]) -> None:
+        self.threshold = threshold
+        self.load_of = load
+        self.batches = 0
+        self.some_law = spline_law(0.0, 0.0, 1.0)
+
+    def probe(self, phi_ms: Sequence[float], laws: object = None,
+              prescreen: bool = False) -> list[Probe]:
+        self.batches += 1
+        return [Probe(phi_m, self.some_law if phi_m <= self.threshold else None,
+                      self.load_of(phi_m)) for phi_m in phi_ms]
+
+
+def test_the_refinement_keeps_the_bisection_guarantee_whatever_the_loads() -> None:
+    """Exact, distorted, misleading or missing loads: the rate found is feasible and within
+    RATE_TOLERANCE of the change of feasibility, in a bounded number of batches (the
+    midpoints of the batches that did not halve the bracket)."""
+    rng = np.random.default_rng(21)
+    bisection_steps = math.ceil(math.log2(1.0 / RATE_TOLERANCE))
+    for k in range(300):
+        cap = float(rng.uniform(0.1, 5.0))
+        threshold = cap * float(rng.uniform(0.01, 0.999))
+        power = float(rng.uniform(0.5, 2.0))
+
+        def exact(x: float, c: float = threshold) -> Optional[float]:
+            return x / c  # as from rest to rest
+
+        def distorted(x: float, c: float = threshold, e: float = power) -> Optional[float]:
+            return (x / c) ** e
+
+        def misleading(x: float) -> Optional[float]:
+            return float(rng.uniform(0.0, 3.0))
+
+        def missing(x: float) -> Optional[float]:
+            return None  # no law at the rates probed
+
+        for load in (exact, distorted, misleading, missing):
+            search = ThresholdSearch(threshold, load)
+            start = search.probe([cap, 1e-9])
+            found = search.refine(start, proportional=k % 2 == 0)
+            assert found is not None and found.law is not None
+            assert found.phi_m <= threshold
+            assert threshold - found.phi_m <= SEARCH_GAP * found.phi_m
+            assert search.batches - 1 <= 2 * bisection_steps + 1
 
 
 def test_max_end_speed_reaches_a_timing_within_the_limits() -> None:
