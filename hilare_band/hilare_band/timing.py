@@ -38,7 +38,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Optional, Protocol
+from typing import NamedTuple, Optional, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -246,9 +246,12 @@ class TurnGeometry(_GeometryCaches):
         ])
 
 
-@dataclass(frozen=True)
-class CubicPiece:
-    """φ on [s0, s1]: φ(s) = c0 + c1 τ + c2 τ² + c3 τ³ with τ = s − s0."""
+class CubicPiece(NamedTuple):
+    """φ on [s0, s1]: φ(s) = c0 + c1 τ + c2 τ² + c3 τ³ with τ = s − s0.
+
+    A named tuple (immutable, compared by value): the φ_m search builds a few per candidate
+    law, at a third of a frozen dataclass's cost.
+    """
 
     s0: float
     s1: float
