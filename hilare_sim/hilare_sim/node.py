@@ -31,7 +31,7 @@ from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import LaserScan, Range
 
-from hilare.genom.conversions import RangeEncoder, report_to_msg, seconds_to_time_msg
+from hilare.genom.conversions import report_to_msg, seconds_to_time_msg
 from hilare.genom.poster import STREAM_QOS
 from hilare.genom.reports import ReportCatalog
 from hilare.genom.runtime import run_node
@@ -99,9 +99,7 @@ class SimNode(Node):
         self._truth_msg = SimTruth()
         self._truth_msg.header.frame_id = "map"
         self._scan_msg = self._scan_template()
-        model = self.profile.sonar_model
-        self._range_encoder = RangeEncoder(Range.ULTRASOUND, float(2.0 * model.cone_half_angle),
-                                           float(model.range_min), float(model.range_max))
+        self._range_msg = self._range_template()
         self._sonar_frames = {s.index: f"sonar_{s.index}" for s in self.profile.sonars}
         self._wall_start = time.monotonic()
         self._sim_offset = 0.0
@@ -209,6 +207,15 @@ class SimNode(Node):
         msg.range_max = float(spec.range_max)
         return msg
 
+    def _range_template(self) -> Range:
+        model = self.profile.sonar_model
+        msg = Range()
+        msg.radiation_type = Range.ULTRASOUND
+        msg.field_of_view = float(2.0 * model.cone_half_angle)
+        msg.min_range = float(model.range_min)
+        msg.max_range = float(model.range_max)
+        return msg
+
     def _publish_scan(self, stamp: Any) -> None:
         msg = self._scan_msg
         msg.header.stamp = stamp
@@ -220,17 +227,17 @@ class SimNode(Node):
 
     def _publish_sonars(self, stamp: Any) -> int:
         reading = self.sim.fire_sonars()
-        # each sensor's message serialised here (hilare.genom.conversions.RangeEncoder) and
-        # sent as bytes: rclpy's conversion of 32 Range messages per cycle cost more than the
-        # ray casting
-        encode = self._range_encoder.encode
-        publish = self.sonar_pub.publish
+        # one message, refilled for each sensor: publish serialises it at once, and building
+        # 32 rclpy messages per cycle cost more than the ray casting
+        msg = self._range_msg
+        msg.header.stamp = stamp
         frames = self._sonar_frames
         sent = 0
         for index, value in zip(reading.indices[reading.fired].tolist(),
                                 reading.ranges[reading.fired].tolist(), strict=True):
-            publish(encode(stamp.sec, stamp.nanosec, frames.get(index) or f"sonar_{index}",
-                           value))
+            msg.header.frame_id = frames.get(index) or f"sonar_{index}"
+            msg.range = value
+            self.sonar_pub.publish(msg)
             sent += 1
         return sent
 

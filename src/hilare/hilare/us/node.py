@@ -11,19 +11,16 @@ from __future__ import annotations
 
 import array
 import math
-import struct
 from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
 from rclpy.qos import HistoryPolicy, QoSProfile
-from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from sensor_msgs.msg import Range
 
 from hilare.genom.activity import Activity
 from hilare.genom.config import ModuleConfig, param
-from hilare.genom.conversions import range_from_cdr
 from hilare.genom.module import GenomModule
 from hilare.genom.poster import PosterReader
 from hilare.genom.reports import Report, ReportCatalog
@@ -87,9 +84,7 @@ class UsModule(GenomModule[UsConfig]):
         self.last_robot: Optional[RobotPosition] = None
         self.last_acquisition_time: Optional[float] = None
         self.acquisitions = 0
-        # taken serialised and decoded by hand (range_from_cdr): rclpy's conversion of the
-        # 32 messages of a cycle cost more than the acquisition itself
-        self.create_subscription(Range, "/sonar", self._on_range_data, SONAR_QOS, raw=True)
+        self.create_subscription(Range, "/sonar", self._on_range, SONAR_QOS)
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
         self.hardware = self.create_client(UsSetMode, self.config.hardware_mode_service)
@@ -107,31 +102,16 @@ class UsModule(GenomModule[UsConfig]):
         )
 
     # ----------------------------------------------------------------- acquisition
-    def _on_range_data(self, data: bytes) -> None:
-        try:
-            reading = range_from_cdr(data)
-        except (struct.error, UnicodeDecodeError) as exc:
-            self.buffer.rejected += 1
-            self.get_logger().warning(f"malformed sonar sample ({len(data)} bytes: {exc}); "
-                                      f"{self.buffer.rejected} so far", throttle_duration_sec=5.0)
-            return
-        if reading is None:  # not little-endian CDR: rclpy's way
-            self._on_range(deserialize_message(data, Range))
-            return
-        self._take_reading(reading.frame_id, reading.range,
-                           reading.sec + reading.nanosec * 1e-9)
-
     def _on_range(self, msg: Range) -> None:
-        stamp = msg.header.stamp
-        self._take_reading(msg.header.frame_id, msg.range, stamp.sec + stamp.nanosec * 1e-9)
-
-    def _take_reading(self, frame: str, value: float, stamp: float) -> None:
+        header = msg.header
+        frame = header.frame_id
         index = _SENSOR_OF_FRAME.get(frame)
         if index is None:
             index = int(frame[6:]) if frame.startswith("sonar_") and frame[6:].isdigit() else 0
-        if not self.buffer.take(index, value, stamp):
+        stamp = header.stamp.sec + header.stamp.nanosec * 1e-9
+        if not self.buffer.take(index, msg.range, stamp):
             self.get_logger().warning(
-                f"sonar reading rejected (frame {frame!r}, range {value}); "
+                f"sonar reading rejected (frame {frame!r}, range {msg.range}); "
                 f"{self.buffer.rejected} so far", throttle_duration_sec=5.0)
 
     def _acquire(self, now: float) -> None:
