@@ -20,6 +20,10 @@ core when other processes load the machine).
 3. **controller step**: one committing :meth:`ExecutionController.step` on the digest's T7.3
    path (look-ahead included).
 
+Before them, the first Reeds–Shepp metric calls of the process are timed once
+(``reeds_shepp_kernels_first_calls``: compiling the numba kernels, or loading them from their
+cache); every timed section starts with warm-up calls.
+
 Prints one JSON document on stdout. ``--quick`` for fewer calls.
 """
 
@@ -211,6 +215,24 @@ def bench_controller(repeats: int) -> dict[str, Any]:
     return summarize(*timed_with_cpu(step, repeats))
 
 
+def first_kernel_calls() -> dict[str, Any]:
+    """Seconds of the first Reeds–Shepp metric calls of the process: compiling the numba
+    kernels (no cache yet) or loading them from ``__pycache__``. Run before the sections, so
+    that no timed call includes it (their warm-up calls would absorb it anyway)."""
+    metric = ReedsSheppMetric(0.5, body_radius=0.3)
+    obstacles, centres = corridor(5)
+    prepared = metric.prepare(obstacles)
+    t0 = time.perf_counter()
+    metric.distance_gradients(centres[:-1], centres[1:], np.ones((4, 3), dtype=bool),
+                              np.ones((4, 3), dtype=bool), known=np.ones(2))
+    paths = metric.shortest_paths(centres[:-1], centres[1:])
+    metric.interpolate_paths(paths, 0.5)
+    metric.free_radius(centres, prepared)
+    metric.distance(centres[:-1], centres[1:])
+    return {"seconds": round(time.perf_counter() - t0, 3),
+            "numba_cache_dir": os.environ.get("NUMBA_CACHE_DIR", "__pycache__")}
+
+
 def machine() -> dict[str, Any]:
     """Where this ran."""
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
@@ -231,8 +253,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     dd = DiffDriveMetric.for_profile(profile)
     dd_params = BubbleBandParams(influence_distance=1.0, connection_margin=0.02,
                                  overlap_margin=0.1)
+    first = first_kernel_calls()
     result = {
         "machine": machine(),
+        "reeds_shepp_kernels_first_calls": first,
         "band_update_reeds_shepp": bench_band("reeds_shepp", rs, rs_params, sizes, repeats),
         "band_update_diff_drive": bench_band("diff_drive", dd, dd_params, sizes, repeats),
         "bezier_fit_and_timing_per_piece": bench_bezier(repeats),

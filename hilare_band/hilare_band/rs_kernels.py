@@ -568,18 +568,35 @@ def segment_candidates(ax: float, ay: float, bx: float, by: float, r: float,
 
 
 @njit(cache=True)
+def _lateral_reach_bound(y: float, r: float) -> float:
+    """A lower bound of the length of any path (cusps allowed) from the origin, heading 0, to
+    a lateral offset |Y| = y: the heading turns by at most s/R over a length s, so
+    |Y| <= R(1 − cos(L/R)) <= L²/(2R) for L <= πR/2 and |Y| <= R + L − πR/2 beyond."""
+    if y <= r:
+        return math.sqrt(2.0 * r * y)
+    return HALF_PI * r + y - r
+
+
+@njit(cache=True)
+def dcp_lower_bound(x: float, y: float, r: float) -> float:
+    """A lower bound of ``dcp_length(x, y, r)`` (x, y >= 0): the straight line, and the
+    lateral reach (:func:`_lateral_reach_bound`)."""
+    return max(math.sqrt(x * x + y * y), _lateral_reach_bound(y, r))
+
+
+@njit(cache=True)
 def _segment_distance_one(cx: float, cy: float, cos_t: float, sin_t: float, sx: float,
                           sy: float, tx: float, ty: float, r: float, samples: FloatArray,
-                          lam: FloatArray, cap: float, euclid: FloatArray, order: NDArrayInt
+                          lam: FloatArray, cap: float, bounds: FloatArray, order: NDArrayInt
                           ) -> tuple[float, float, int]:
     """``d_cs`` of one configuration to one segment: (length, λ of the closest point, its
     candidate index); the least d_cp over the candidates, the first of equal ones.
 
-    A candidate whose Euclidean distance (a lower bound of d_cp: no path is shorter than the
-    straight line) is above the least d_cp so far or above ``cap`` is not evaluated: it can
-    be neither the least nor, when above ``cap``, below it (a result above ``cap`` may then
-    be inf). The candidates go nearest first, so that the first ones found cut the others.
-    ``euclid`` (49,) and ``order`` (49,): scratch space."""
+    A candidate whose lower bound (:func:`dcp_lower_bound`) is above the least d_cp so far
+    or above ``cap`` is not evaluated: it can be neither the least nor, when above ``cap``,
+    below it (a result above ``cap`` may then be inf). The candidates go by their bounds, so
+    that the first ones found cut the others. ``bounds`` (49,) and ``order`` (49,): scratch
+    space."""
     dx = sx - cx
     dy = sy - cy
     ax = cos_t * dx + sin_t * dy
@@ -596,10 +613,10 @@ def _segment_distance_one(cx: float, cy: float, cos_t: float, sin_t: float, sx: 
             continue
         px = ax + lm * (bx - ax)
         py = ay + lm * (by - ay)
-        euclid[m] = math.sqrt(px * px + py * py)
-        # insertion by Euclidean distance (at most 49 entries)
+        bounds[m] = dcp_lower_bound(abs(px), abs(py), r)
+        # insertion by bound (at most 49 entries)
         k = count
-        while k > 0 and euclid[order[k - 1]] > euclid[m]:
+        while k > 0 and bounds[order[k - 1]] > bounds[m]:
             order[k] = order[k - 1]
             k -= 1
         order[k] = m
@@ -608,7 +625,7 @@ def _segment_distance_one(cx: float, cy: float, cos_t: float, sin_t: float, sx: 
     best_length = np.inf
     for k in range(count):
         m = order[k]
-        if _above(euclid[m], best_length, r) or _above(euclid[m], cap, r):
+        if _above(bounds[m], best_length, r) or _above(bounds[m], cap, r):
             break
         lm = lam[m]
         length = dcp_length(abs(ax + lm * (bx - ax)), abs(ay + lm * (by - ay)), r)
@@ -648,7 +665,7 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
     """``d^O_cs`` (§6.3) of each configuration against M segments, as
     ReedsSheppMetric.free_radius: the Euclidean distances screen the segments (d_cp at the
     Euclidean closest points of the ``nearest_count`` nearest ones bounds d_cs from above),
-    the survivors get the exact search, nearest first. Per configuration: ``radius``
+    the survivors get the exact search, the least lower bound first. Per configuration: ``radius``
     (max_radius when no segment is nearer), ``witness`` point, ``segment`` index and
     candidate ``best`` (−1 when none is nearer)."""
     m = starts.shape[0]
@@ -657,6 +674,7 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
     near_y = np.empty(m)
     nearest = np.empty(max(nearest_count, 1), dtype=np.int64)
     survivors = np.empty(m, dtype=np.int64)
+    seg_bounds = np.empty(m)
     lam = np.empty(SEGMENT_CANDIDATES)
     lam_euclid = np.empty(SEGMENT_CANDIDATES)
     lam_order = np.empty(SEGMENT_CANDIDATES, dtype=np.int64)
@@ -698,13 +716,18 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
             length = dcp_length(abs(cos_t * dx + sin_t * dy), abs(-sin_t * dx + cos_t * dy), r)
             upper = min(upper, length)
         bound = upper if upper < max_radius else max_radius
-        # the screened segments by Euclidean distance (a lower bound of d_cs): the search
-        # stops at the first one above the least d_cs so far (ties: the first segment)
+        # the screened segments by a lower bound of their d_cs (the Euclidean distance, and
+        # the lateral reach to their least |Y| in the robot frame): the search stops at the
+        # first one above the least d_cs so far (ties: the first segment)
         count = 0
         for j in range(m):
             if euclid[j] <= bound + 1e-12:
+                ya = -sin_t * (starts[j, 0] - px) + cos_t * (starts[j, 1] - py)
+                yb = -sin_t * (ends[j, 0] - px) + cos_t * (ends[j, 1] - py)
+                least_y = 0.0 if ya * yb <= 0.0 else min(abs(ya), abs(yb))
+                seg_bounds[j] = max(euclid[j], _lateral_reach_bound(least_y, r))
                 k = count
-                while k > 0 and euclid[survivors[k - 1]] > euclid[j]:
+                while k > 0 and seg_bounds[survivors[k - 1]] > seg_bounds[j]:
                     survivors[k] = survivors[k - 1]
                     k -= 1
                 survivors[k] = j
@@ -715,7 +738,7 @@ def free_radius_search(configs: FloatArray, starts: FloatArray, ends: FloatArray
         found_lam = 0.0
         for k in range(count):
             j = survivors[k]
-            if _above(euclid[j], found_length, r):
+            if _above(seg_bounds[j], found_length, r):
                 break
             length, lam_best, b = _segment_distance_one(
                 px, py, cos_t, sin_t, starts[j, 0], starts[j, 1], ends[j, 0], ends[j, 1], r,

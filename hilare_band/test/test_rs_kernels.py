@@ -168,6 +168,23 @@ def test_point_length_kernel_matches_numpy(radius: float) -> None:
 
 
 @pytest.mark.parametrize("radius", RADII)
+def test_the_search_bound_of_d_cp_is_below_it(radius: float) -> None:
+    """The lower bound that lets the d_cs search skip candidates (straight line, lateral
+    reach) is below d_cp everywhere, by more than the search's margin, and tight in places
+    (straight ahead; the lateral reach for points beside the robot)."""
+    rng = np.random.default_rng(49)
+    pts = np.abs(rng.uniform(-4.0, 4.0, (20000, 2))) * radius
+    pts[:2000, 0] *= 1e-3  # beside the robot
+    pts[2000:3000, 1] = 0.0  # straight ahead
+    length = rs.point_distance_length_numpy(pts[:, 0], pts[:, 1], radius)
+    bound = np.array([rs_kernels.dcp_lower_bound(x, y, radius) for x, y in pts])
+    assert np.all(bound <= length + 1e-12 * np.maximum(length, radius))
+    assert np.allclose(bound[2000:3000], length[2000:3000], rtol=1e-12)
+    lateral = pts[:2000, 1] > radius
+    assert np.all(length[:2000][lateral] - bound[:2000][lateral] < 0.5 * length[:2000][lateral])
+
+
+@pytest.mark.parametrize("radius", RADII)
 def test_point_gradient_kernel_matches_numpy(radius: float) -> None:
     """∂d_cp/∂p (Table 6.2), what segment_gradient takes at the closest points: random points
     and points on the axes, on C_L and C_5 and at the reference point, any heading."""
