@@ -18,15 +18,16 @@ in process, simulated sensors):
   door of 1.05-1.30 m among them; the diff-drive metric measures the footprint's own
   clearance against R_min = 0.05 m.
 
-Seeds 0-49 (2026-12-13, commit a279837): ``pilo_avoid`` 22/50 OK, 28 LOCAL_MINIMUM, no
-collision, least clearance 0.038 m (seed 8); ``band`` 2/50 OK, 48 NO_FEASIBLE_BAND (refused
-beside 35 unknown boxes, 8 doors, 5 known boxes), no collision; ``band_dd`` 7/50 OK,
-37 NO_FEASIBLE_BAND (36 beside an unknown box, 1 door), 5 BLOCKED, 1 TIMEOUT, no collision,
-least clearance 0.073 m (a BLOCKED run), 0.494 m over the successes. Most Band failures are
-the sweep's unknown boxes near the path (``SweepConfig.on_path_probability``): the rooms are
-within the laser's 8 m, so Band sees the box before it builds the band, and a band is built
-only through free bubbles ([K] pp. 110-112, the initial band); it deforms a band round what
-appears later (``band_room_box``), it does not plan round what is already there.
+Seeds 0-49, full preset (2026-12-13, at 0211913): ``pilo_avoid`` 22/50 OK, 28 LOCAL_MINIMUM,
+no collision, least clearance 0.038 m (seed 8); ``band_dd`` 8/50 OK, 37 NO_FEASIBLE_BAND
+(36 beside an unknown box, 1 door), 4 BLOCKED, 1 TIMEOUT, no collision, least clearance
+0.094 m (a BLOCKED run), 0.439 m over the successes; ``band`` (at a279837) 2/50 OK, both also
+band_dd successes, 48 NO_FEASIBLE_BAND (beside 35 unknown boxes, 8 doors, 5 known boxes), no
+collision. Most Band failures are the sweep's unknown boxes near the path
+(``SweepConfig.on_path_probability``): the rooms are within the laser's 8 m, so Band sees the
+box before it builds the band, and a band is built only through free bubbles ([K] pp.
+110-112, the initial band); it deforms a band round what appears later (``band_room_box``),
+it does not plan round what is already there.
 
 Each run gives its final report, simulated and wall time, the smallest footprint clearance,
 the collisions and the distance of the robot's axle from the goal at the end. A run
