@@ -226,10 +226,11 @@ def rs_candidates(x: float, y: float, phi: float, lengths: FloatArray, free: Flo
             _skip(lengths, free, slot)
         if not forward:
             continue
-        # 8.7: L+ R+ L- R- (the middle arcs u and −u); t − v ≡ 2u + φ. ρ of 8.10 is
-        # hypot(ξ+, η+) (hypot ignores signs and order)
+        # ρ of 8.10 is |ξ+, η+| of 8.7 and 8.11 (hypot ignores signs and order)
+        norm_p = rho
+        # 8.7: L+ R+ L- R- (the middle arcs u and −u); t − v ≡ 2u + φ
         slot = 16 + j
-        rho = 0.25 * (2.0 + rho)
+        rho = 0.25 * (2.0 + norm_p)
         if rho <= 1.0:
             u = math.acos(_clip_unit(rho))
             if not _above(2.0 * abs(u) + abs(_mod2pi(2.0 * u + pk)), best, 1.0):
@@ -272,7 +273,7 @@ def rs_candidates(x: float, y: float, phi: float, lengths: FloatArray, free: Flo
             _skip(lengths, free, slot)
         # 8.11: L+ R- S- L- R+ (two quarter turns)
         slot = 40 + j
-        rho = math.hypot(xi_p, eta_p)
+        rho = norm_p
         u = 4.0 - math.sqrt(_non_negative(rho * rho - 4.0))
         if rho >= 2.0 and u <= ZERO and not _above(abs(u) + PI + heading_gap, best, 1.0):
             t = _mod2pi(math.atan2((4.0 - u) * xi_p - 2.0 * eta_p,
