@@ -20,9 +20,11 @@ the sampled linear and angular accelerations ``a = d|BP'|/dt φ'² + |BP'| φ''`
 (a feasible rate within RATE_TOLERANCE of an infeasible one above it, or the cap).
 
 Speed (the Band codel runs these searches dozens of times per step): the candidate laws of a
-search are checked in batches, one array pass per batch; the rate is refined by a bracketing
-regula falsi steered by the laws' *load* (exactly proportional to φ_m from rest to rest), which
-usually ends in one batch after the first; the cubic's duration comes from its closed form; a
+search are checked in batches, one compiled pass per batch (numba, ``cache=True``: the first
+call in a fresh checkout compiles, ~0.5 s, later processes load it, ~0.1 s; the array version
+stays as the reference and the fallback); the rate is refined by a bracketing regula falsi
+steered by the laws' *load* (exactly proportional to φ_m from rest to rest), which usually
+ends in one batch after the first; the cubic's duration comes from its closed form; a
 curve keeps its rate table and a geometry its answers. The tables and checks equal those of
 the plain implementation bit for bit, the searches' results within their tolerances
 (``test_bezier_timing_fast_paths``).
@@ -41,6 +43,7 @@ from functools import cached_property
 from typing import NamedTuple, Optional, Protocol
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 from hilare.models.geometry import FloatArray
@@ -586,6 +589,24 @@ _PADDING_PIECE = (math.inf, 0.0, 0.0, 0.0, 0.0)
 """s0, c0..c3 of a piece that no sample selects (it starts at +inf)."""
 
 
+def _packed_laws(laws: Sequence[TimeLaw]) -> Optional[tuple[FloatArray, FloatArray, int]]:
+    """(coefficients, durations, width): s0, c0..c3 of each law's pieces, (M·width, 5) with
+    the shorter laws padded by pieces that start at +inf, and the durations (M,); None when a
+    law's pieces do not follow each other from s = 0 (the batched evaluations need that)."""
+    width = max(len(law.pieces) for law in laws)
+    flat: list[float] = []
+    durations: list[float] = []
+    for law in laws:
+        pieces = law.pieces
+        for k, pc in enumerate(pieces):
+            if pc.s0 != (pieces[k - 1].s1 if k else 0.0):
+                return None
+            flat += (pc.s0, pc.c0, pc.c1, pc.c2, pc.c3)
+        flat += _PADDING_PIECE * (width - len(pieces))
+        durations.append(pieces[-1].s1)
+    return np.array(flat).reshape(len(laws) * width, 5), np.array(durations), width
+
+
 def _evaluate_laws(laws: Sequence[TimeLaw], count: int,
                    stride: int = 1) -> tuple[FloatArray, ...]:
     """φ, φ', φ'' (M, K) of M laws, each at ``linspace(0, duration, count)[::stride]``
@@ -597,19 +618,10 @@ def _evaluate_laws(laws: Sequence[TimeLaw], count: int,
     where the previous one ends), so a sample belongs to the last piece starting at or before
     it; a law of another shape is evaluated on its own.
     """
-    width = max(len(law.pieces) for law in laws)
-    flat: list[float] = []
-    durations_list: list[float] = []
-    for law in laws:
-        pieces = law.pieces
-        for k, pc in enumerate(pieces):
-            if pc.s0 != (pieces[k - 1].s1 if k else 0.0):
-                return _evaluate_laws_one_by_one(laws, count, stride)
-            flat += (pc.s0, pc.c0, pc.c1, pc.c2, pc.c3)
-        flat += _PADDING_PIECE * (width - len(pieces))
-        durations_list.append(pieces[-1].s1)
-    coefficients = np.array(flat).reshape(len(laws) * width, 5)  # s0, c0..c3 per piece
-    durations = np.array(durations_list)
+    packed = _packed_laws(laws)
+    if packed is None:
+        return _evaluate_laws_one_by_one(laws, count, stride)
+    coefficients, durations, width = packed
     # np.linspace(0, duration, count) row by row (its arithmetic: k·(duration/(count − 1)),
     # the last sample set to the duration); every sample lies in [0, duration], so the
     # clipping of evaluate() changes nothing
@@ -698,6 +710,21 @@ def _limit_ratios(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLik
     v = |B'|φ', ω = Ω φ', a = d|B'|/dt φ'² + |B'|φ'' and α = dΩ/dt φ'² + Ω φ'' (Ω = κ|B'|),
     with the rates interpolated from the table; all laws at once (one array pass).
     """
+    bounds = np.array([[limits.v_max], [limits.w_max], [limits.a_max], [limits.alpha_max]])
+    packed = _packed_laws(laws)
+    if packed is not None:
+        coefficients, durations, width = packed
+        peaks = np.empty((4, len(laws)))
+        if _profile_peaks(coefficients, durations, width, SAMPLES, stride,
+                          geometry.rate_interpolation.rows, peaks):
+            return peaks, bounds
+    return _limit_peaks_numpy(geometry, laws, stride), bounds
+
+
+def _limit_peaks_numpy(geometry: Geometry, laws: Sequence[TimeLaw],
+                       stride: int = 1) -> FloatArray:
+    """:func:`_limit_ratios`' peaks by array operations (the reference of
+    :func:`_profile_peaks`, and its fallback)."""
     phi, d1, d2 = _evaluate_laws(laws, SAMPLES, stride)
     rates = interpolate_rates(geometry.rate_interpolation, phi)  # |B'|, Ω, d|B'|/dt, dΩ/dt
     moving = rates[:2]
@@ -705,9 +732,65 @@ def _limit_ratios(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLik
     np.multiply(moving, d1, out=profile[:2])  # v, ω
     np.multiply(rates[2:], d1 * d1, out=profile[2:])
     profile[2:] += moving * d2  # a, α
-    peaks = np.abs(profile).max(axis=2)  # (4, M)
-    bounds = np.array([[limits.v_max], [limits.w_max], [limits.a_max], [limits.alpha_max]])
-    return peaks, bounds
+    return np.asarray(np.abs(profile).max(axis=2))  # (4, M)
+
+
+@njit(cache=True)
+def _profile_peaks(coefficients: FloatArray, durations: FloatArray, width: int, count: int,
+                   stride: int, rows: FloatArray, peaks: FloatArray) -> bool:
+    """Fills ``peaks`` (4, M) with :func:`_limit_peaks_numpy`'s values, sample by sample in
+    one compiled loop; False (``peaks`` unfinished) where a value is NaN, which the array
+    path handles.
+
+    Why compiled: a batch is ~50 array operations on a few thousand values, whose per-call
+    cost, not the arithmetic, made 60-90 us of each batch. The same operations in the same
+    order as the array path (:func:`_evaluate_laws`, :func:`interpolate_rates`, the profile
+    of :func:`_limit_peaks_numpy`), no fastmath: the same values, bit for bit (tested).
+    """
+    intervals = rows.shape[1] - 2  # TABLE_SIZE − 1
+    samples = (count - 1) // stride + 1
+    for m in range(durations.shape[0]):
+        duration = durations[m]
+        step = duration / (count - 1)
+        v_peak = w_peak = a_peak = alpha_peak = 0.0
+        for j in range(samples):
+            s = duration if j == samples - 1 else float(j * stride) * step
+            index = m * width
+            for k in range(1, width):
+                if s >= coefficients[m * width + k, 0]:
+                    index += 1
+            c0, c1, c2, c3 = (coefficients[index, 1], coefficients[index, 2],
+                              coefficients[index, 3], coefficients[index, 4])
+            tau = s - coefficients[index, 0]
+            twice_c2 = 2.0 * c2
+            phi = c0 + tau * (c1 + tau * (c2 + tau * c3))
+            d1 = c1 + tau * (twice_c2 + 3.0 * tau * c3)
+            d2 = twice_c2 + 6.0 * tau * c3
+            if math.isnan(phi):
+                return False
+            position = min(max(np.floor(phi * intervals) + 1.0, 0.0), intervals + 1.0)
+            column = int(position)
+            offset = phi - rows[0, column]
+            speed = rows[5, column] * offset + rows[1, column]
+            turn = rows[6, column] * offset + rows[2, column]
+            dspeed = rows[7, column] * offset + rows[3, column]
+            dturn = rows[8, column] * offset + rows[4, column]
+            square = d1 * d1
+            v = abs(speed * d1)
+            w = abs(turn * d1)
+            a = abs(dspeed * square + speed * d2)
+            alpha = abs(dturn * square + turn * d2)
+            if math.isnan(v) or math.isnan(w) or math.isnan(a) or math.isnan(alpha):
+                return False
+            v_peak = max(v_peak, v)
+            w_peak = max(w_peak, w)
+            a_peak = max(a_peak, a)
+            alpha_peak = max(alpha_peak, alpha)
+        peaks[0, m] = v_peak
+        peaks[1, m] = w_peak
+        peaks[2, m] = a_peak
+        peaks[3, m] = alpha_peak
+    return True
 
 
 LIMIT_CHECK_SLACK = 1e-6

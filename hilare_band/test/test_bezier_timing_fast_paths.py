@@ -24,6 +24,7 @@ from hilare_band.bezier import Approximation, BezierCurve, CurvePiece, approxima
 from hilare_band.execution import ControllerParams, ExecutionController
 from hilare_band.pieces import PathPiece, PieceKind, advance_pieces
 from hilare_band.timing import (
+    PRESCREEN_STRIDE,
     SAMPLES,
     TABLE_SIZE,
     CubicPiece,
@@ -45,6 +46,9 @@ from hilare_band.timing import _evaluate_laws as evaluate_laws
 from hilare_band.timing import _law as law_of
 from hilare_band.timing import _laws_within as laws_within
 from hilare_band.timing import _LawSearch as LawSearch
+from hilare_band.timing import _limit_peaks_numpy as limit_peaks_numpy
+from hilare_band.timing import _limit_ratios as limit_ratios
+from hilare_band.timing import _packed_laws as packed_laws
 from hilare_band.timing import _Probe as Probe
 
 HILARE2 = load_profile("hilare2").limits
@@ -299,6 +303,32 @@ def test_batched_limit_checks_equal_one_check_per_law() -> None:
             assert bool(verdict) == expected
             verdicts.append(expected)
     assert any(verdicts) and not all(verdicts)  # both verdicts were exercised
+
+
+def test_compiled_peaks_equal_the_array_operations() -> None:
+    """The compiled limit check gives the array path's peaks bit for bit: the three laws,
+    laws cut inside a piece, mixed widths in one batch, both strides; a law whose pieces do
+    not follow each other takes the array path."""
+    rng = np.random.default_rng(22)
+    compared = 0
+    for curve in random_curves(23, 30):
+        geometry = CurveGeometry(curve)
+        laws = random_laws(rng, 10)
+        laws += [law.restricted(0.6 * law.duration, 0.9) for law in laws[:3]]
+        for batch in (laws, laws[:1], [law for law in laws if len(law.pieces) == 1]):
+            if not batch:
+                continue
+            for stride in (1, PRESCREEN_STRIDE):
+                expected = limit_peaks_numpy(geometry, batch, stride)
+                peaks, _ = limit_ratios(geometry, batch, HILARE2, stride)
+                assert np.array_equal(peaks, expected)
+                compared += 1
+    assert compared > 100
+    gap = TimeLaw((CubicPiece(0.0, 1.0, 0.0, 0.5, 0.0, 0.0), CubicPiece(1.5, 2.0, 0.5, 0.5, 0, 0)))
+    assert packed_laws([gap]) is None
+    geometry = CurveGeometry(next(random_curves(24, 1)))
+    assert np.array_equal(limit_ratios(geometry, [gap], HILARE2)[0],
+                          limit_peaks_numpy(geometry, [gap]))
 
 
 def test_cubic_law_is_the_plain_bisection_within_its_tolerance() -> None:
