@@ -35,7 +35,7 @@ scenarios: setup
 # The randomised sweep (issue 8): seeded random rooms, doors, boxes and goals through Pilo +
 # Avoid and through Band; exit 1 on any collision (about 10 minutes; make test runs 2 seeds).
 sweep: setup
-	@$(RUN) python scripts/sweep.py --seeds 0-19 --modes pilo_avoid,band --out runs/sweep.json --keep runs/sweep
+	@$(RUN) python scripts/sweep.py --seeds 0-19 --out runs/sweep.json --keep runs/sweep
 
 # Benchmarks regenerate BENCHMARKS.md (see its header for what each row measures).
 bench: setup
