@@ -155,6 +155,10 @@ def test_bad_paths_are_refused_and_the_robot_does_not_move() -> None:
     assert "R_min" in refused[5].detail or "obstacle" in refused[5].detail
 
 
+def _stamp(msg: SimTruth) -> float:
+    return float(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+
+
 def _runtime(modules: list[str]) -> InProcessRuntime:
     return InProcessRuntime(load_scenario({
         "name": "band_probe", "world": str(SCENARIOS / "worlds" / "long_room_box.yaml"),
@@ -200,9 +204,8 @@ def test_build_posts_the_bubbles_and_a_stale_laser_stops_the_run() -> None:
         assert "/laser/segments" in reply.report.message
         # braking began within 0.5 s (sensor_brake_age 0.3 s + a scan and a period): 0.1 s
         # later the speed is down by more than a tenth of a second's worth of a_max (0.3)
-        stamp = [t.header.stamp.sec + 1e-9 * t.header.stamp.nanosec for t in samples]
-        at_removal = next(abs(t.v) for t, ts in zip(samples, stamp) if ts >= removed)
-        later = next(abs(t.v) for t, ts in zip(samples, stamp) if ts >= removed + 0.6)
+        at_removal = next(abs(t.v) for t in samples if _stamp(t) >= removed)
+        later = next(abs(t.v) for t in samples if _stamp(t) >= removed + 0.6)
         assert later < at_removal - 0.02, (at_removal, later)
         runtime.run_for(2.0)
         assert truth.value is not None and abs(truth.value.v) < 0.01
@@ -228,17 +231,11 @@ def test_a_short_laser_gap_brakes_the_robot_and_the_run_goes_on_from_rest() -> N
         run = client.send("run", BandRun, path=_path([(2.0, 3.0), (7.0, 3.0)]))
         runtime.run_until(lambda: bool(samples) and samples[-1].v > 0.2, 30.0,
                           "the robot at speed")
-        sim = runtime.run.sim
-        publish_scan = sim._publish_scan
-        sim._publish_scan = lambda stamp: None
-        dropped = runtime.time
-        runtime.run_for(0.7)
-        sim._publish_scan = publish_scan
+        dropped = runtime.sensor_gap("scan", 0.7)
         runtime.run_until(run.final, 60.0, "the final reply")
         reply = run.final.result()
         assert reply.report.name == "OK", reply.report
-        stamp = [t.header.stamp.sec + 1e-9 * t.header.stamp.nanosec for t in samples]
-        gap = [abs(t.v) for t, ts in zip(samples, stamp) if dropped <= ts <= dropped + 0.75]
+        gap = [abs(t.v) for t in samples if dropped <= _stamp(t) <= dropped + 0.75]
         assert min(gap) < gap[0] - 0.3 * 0.15, gap  # braked for over 0.15 s at a_max
         assert runtime.modules["band"].sensor_waits == 1
         assert math.dist((samples[-1].x, samples[-1].y), (7.0, 3.0)) < 0.15

@@ -148,12 +148,7 @@ def test_a_short_sensor_gap_brakes_the_robot_and_the_goto_carries_on(
     runtime, truth = avoid_run
     avoid = runtime.modules["avoid"]
     _client, goto = _goto_at_speed(runtime, truth, 2.5, 2.5)  # 1.3 m short of the east wall
-    sim = runtime.run.sim
-    publish_scan = sim._publish_scan
-    sim._publish_scan = lambda stamp: None
-    dropped = runtime.time
-    runtime.run_for(0.7)
-    sim._publish_scan = publish_scan
+    dropped = runtime.sensor_gap("scan", 0.7)
     resumed = runtime.time
     runtime.run_until(goto.final, 20.0, "the goto's reply")
     reply = goto.final.result()

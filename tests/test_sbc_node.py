@@ -350,9 +350,8 @@ def test_a_sensor_going_stale_stops_the_robot_with_stale_poster() -> None:
         assert "/laser/segments" in reply.report.message
         # braking began within 0.5 s (sensor_brake_age 0.3 s + a scan and a period): 0.1 s
         # later the speed is down by more than a tenth of a second's worth of a_max (0.3)
-        speed = [abs(t.v) for t in samples if _stamp(t) >= removed]
-        at_removal, later = speed[0], [abs(t.v) for t in samples
-                                       if _stamp(t) >= removed + 0.6][0]
+        at_removal = next(abs(t.v) for t in samples if _stamp(t) >= removed)
+        later = next(abs(t.v) for t in samples if _stamp(t) >= removed + 0.6)
         assert later < at_removal - 0.02, (at_removal, later)
         assert [a.report.name for a in reply.result.actions] == ["STALE_POSTER"]
         runtime.run_for(1.0)
@@ -383,12 +382,7 @@ def test_a_short_laser_gap_brakes_the_robot_and_the_wall_follow_carries_on() -> 
         plan = client.send("plan", SbcPlan, actions=[FOLLOW])
         runtime.run_until(lambda: bool(samples) and samples[-1].v > 0.2, 30.0,
                           "the wall follow at speed")
-        sim = runtime.run.sim
-        publish_scan = sim._publish_scan
-        sim._publish_scan = lambda stamp: None
-        dropped = runtime.time
-        runtime.run_for(0.7)
-        sim._publish_scan = publish_scan
+        dropped = runtime.sensor_gap("scan", 0.7)
         runtime.run_until(plan.final, 60.0, "the final reply")
         reply = plan.final.result()
         assert reply.report.name == "OK", reply.report

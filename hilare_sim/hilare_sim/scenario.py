@@ -325,6 +325,21 @@ class InProcessRuntime:
         """Spin without stepping."""
         self.run.harness.wait(condition, timeout, what)
 
+    def sensor_gap(self, stream: str, seconds: float) -> float:
+        """Fault injection: the simulator publishes no ``stream`` (``"scan"`` or ``"sonar"``)
+        for ``seconds`` of simulated time, the modules running on (a stalled driver or
+        process); returns the simulated time the gap began."""
+        sim = self.run.sim
+        attribute = {"scan": "_publish_scan", "sonar": "_publish_sonars"}[stream]
+        publish = getattr(sim, attribute)
+        setattr(sim, attribute, lambda stamp: 0)
+        began = self.time
+        try:
+            self.run_for(seconds)
+        finally:
+            setattr(sim, attribute, publish)
+        return began
+
     def request_type(self, module: str, request: str) -> tuple[str, Any]:
         """From the module object itself."""
         return self.modules[module].request_type(request)
