@@ -517,15 +517,15 @@ class ReedsSheppMetric:
         The screening and the exact search of :meth:`free_radius_numpy` (the reference) in
         one compiled loop (:func:`rs_kernels.free_radius_search`); the gradient as there.
         """
-        cfg = np.ascontiguousarray(np.atleast_2d(np.asarray(configs, dtype=np.float64))[:, :3])
+        cfg = rs_kernels.kernel_array(np.atleast_2d(np.asarray(configs, dtype=np.float64))[:, :3])
         n = cfg.shape[0]
         r = self.turning_radius
         radius = np.full(n, self.max_radius)
         grad = np.zeros((n, 3))
         witness = np.full((n, 2), np.nan)
         if len(prepared) > 0:
-            starts = np.ascontiguousarray(prepared.starts, dtype=np.float64)
-            ends = np.ascontiguousarray(prepared.ends, dtype=np.float64)
+            starts = rs_kernels.kernel_array(prepared.starts)
+            ends = rs_kernels.kernel_array(prepared.ends)
             segment = np.empty(n, dtype=np.int64)
             best = np.empty(n, dtype=np.int64)
             rs_kernels.free_radius_search(cfg, starts, ends, r, float(self.max_radius),

@@ -441,7 +441,7 @@ def _kernel_pairs(p: ArrayLike, q: ArrayLike, radius: float) -> tuple[FloatArray
     if not (math.isfinite(radius) and radius > 0.0):
         raise ValueError(f"turning radius must be > 0, got {radius!r}")
     pa, qa = _pairs(p, q)
-    return np.ascontiguousarray(pa), np.ascontiguousarray(qa)
+    return rs_kernels.kernel_array(pa), rs_kernels.kernel_array(qa)
 
 
 def shortest_paths(p: ArrayLike, q: ArrayLike, radius: float) -> ReedsSheppPaths:
@@ -498,13 +498,14 @@ def distance_gradients(
     pa, qa = _kernel_pairs(p, q, radius)
     n = pa.shape[0]
     masks = [np.ones((n, 3), dtype=np.bool_) if w is None else
-             np.ascontiguousarray(np.broadcast_to(np.asarray(w, dtype=np.bool_), (n, 3)))
+             rs_kernels.kernel_array(np.broadcast_to(np.asarray(w, dtype=np.bool_), (n, 3)),
+                                     np.bool_)
              for w in (wanted_p, wanted_q)]
-    given = np.empty(0) if known is None else np.ascontiguousarray(known, dtype=np.float64)
+    given = np.empty(0) if known is None else rs_kernels.kernel_array(known)
     dist = np.empty(n)
     grad_p, grad_q = np.full((n, 3), np.nan), np.full((n, 3), np.nan)
     rs_kernels.rs_distance_gradients(pa, qa, float(radius),
-                                     np.ascontiguousarray(step, dtype=np.float64), masks[0],
+                                     rs_kernels.kernel_array(step), masks[0],
                                      masks[1], given, dist, grad_p, grad_q)
     return dist, grad_p, grad_q
 
@@ -547,12 +548,12 @@ def interpolate(p: ArrayLike, paths: ReedsSheppPaths, fraction: ArrayLike) -> Fl
     This is ``p_[p,q](s)`` of the thesis (§6.3, parameterisation by normalised arc length).
     Compiled (:func:`rs_kernels.rs_interpolate`); :func:`interpolate_numpy` is the reference.
     """
-    pa = np.ascontiguousarray(np.atleast_2d(np.asarray(p, dtype=np.float64)).reshape(-1, 3))
+    pa = rs_kernels.kernel_array(np.atleast_2d(np.asarray(p, dtype=np.float64)).reshape(-1, 3))
     frac = np.broadcast_to(np.asarray(fraction, dtype=np.float64), paths.length.shape)
-    remaining = np.ascontiguousarray(np.clip(frac, 0.0, 1.0) * paths.length / paths.radius)
+    remaining = rs_kernels.kernel_array(np.clip(frac, 0.0, 1.0) * paths.length / paths.radius)
     out = np.empty((pa.shape[0], 3))
     rs_kernels.rs_interpolate(pa, _WORD_TABLE[paths.word],
-                              np.ascontiguousarray(paths.segments, dtype=np.float64), remaining,
+                              rs_kernels.kernel_array(paths.segments), remaining,
                               float(paths.radius), out)
     return out
 
@@ -721,8 +722,8 @@ def point_distance_length(
     bx, by = np.broadcast_arrays(np.asarray(px, dtype=np.float64),
                                  np.asarray(py, dtype=np.float64))
     out = np.empty(bx.shape)
-    rs_kernels.point_lengths(np.ascontiguousarray(bx).reshape(-1),
-                             np.ascontiguousarray(by).reshape(-1), float(radius),
+    rs_kernels.point_lengths(rs_kernels.kernel_array(bx).reshape(-1),
+                             rs_kernels.kernel_array(by).reshape(-1), float(radius),
                              out.reshape(-1))
     return out
 
@@ -787,8 +788,8 @@ def segment_gradient(
     compiled (:func:`rs_kernels.point_config_gradients`, reference :func:`point_distance`).
     """
     grad = np.empty((configs.shape[0], 3))
-    rs_kernels.point_config_gradients(np.ascontiguousarray(configs, dtype=np.float64),
-                                      np.ascontiguousarray(closest, dtype=np.float64),
+    rs_kernels.point_config_gradients(rs_kernels.kernel_array(configs),
+                                      rs_kernels.kernel_array(closest),
                                       float(radius), grad)
     on = kinks != KINK_NONE
     if not np.any(on):
@@ -960,9 +961,9 @@ def _kernel_segment_pairs(
     s = np.atleast_2d(np.asarray(starts, dtype=np.float64))
     t = np.atleast_2d(np.asarray(ends, dtype=np.float64))
     k = max(c.shape[0], s.shape[0])
-    return (np.ascontiguousarray(np.broadcast_to(c[:, :3], (k, 3))),
-            np.ascontiguousarray(np.broadcast_to(s[:, :2], (k, 2))),
-            np.ascontiguousarray(np.broadcast_to(t[:, :2], (k, 2))))
+    return (rs_kernels.kernel_array(np.broadcast_to(c[:, :3], (k, 3))),
+            rs_kernels.kernel_array(np.broadcast_to(s[:, :2], (k, 2))),
+            rs_kernels.kernel_array(np.broadcast_to(t[:, :2], (k, 2))))
 
 
 def segment_distance_detailed(

@@ -12,13 +12,17 @@ Semantics. The operations are those of the numpy code, in the same order; libm's
 results agree to rounding, not bit for bit. No ``fastmath`` (IEEE semantics: NaN and inf tests
 keep their meaning), monomorphic signatures (float64, C-contiguous arrays).
 
-Compilation. ``@njit(cache=True)``: the first call in a fresh checkout compiles (a few
-seconds) and writes the machine code to ``__pycache__``; later processes load it from there.
+Compilation. ``@njit(cache=True)``: the first call in a fresh checkout (or after an edit of
+this file) compiles, about 8 s on the shared 2-core VM, and writes the machine code to
+``__pycache__`` (or ``$NUMBA_CACHE_DIR``); later processes load it in about 0.2 s.
+:func:`warm_up` pays that at start-up. The callers pass arrays through :func:`kernel_array`
+so that each kernel keeps a single signature (no recompilation for read-only views).
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -28,6 +32,13 @@ from hilare.models.geometry import FloatArray
 
 NDArrayInt = NDArray[np.int64]
 NDArrayBool = NDArray[np.bool_]
+
+def kernel_array(values: object, dtype: type = np.float64) -> NDArray[Any]:
+    """``values`` as the kernels take them: C-contiguous, writeable (numba compiles a
+    separate version for read-only arrays, such as broadcast views), of ``dtype``."""
+    out: NDArray[Any] = np.ascontiguousarray(values, dtype=dtype)
+    return out if out.flags.writeable else out.copy()
+
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -806,3 +817,29 @@ def point_config_gradients(configs: FloatArray, points: FloatArray, r: float,
         out[i, 0] = -(cos_t * gx - sin_t * gy)
         out[i, 1] = -(sin_t * gx + cos_t * gy)
         out[i, 2] = big_y * gx - big_x * gy
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel on tiny inputs, so that a process that
+    must not stall on its first band update (a node) can pay it at start-up."""
+    p = np.zeros((2, 3))
+    q = np.array([[1.0, 0.5, 0.3], [-0.5, 1.0, -2.0]])
+    out = np.empty(2)
+    rs_distance(p, q, 0.5, out)
+    mask = np.ones((2, 3), dtype=np.bool_)
+    grads = np.empty((2, 3)), np.empty((2, 3))
+    rs_distance_gradients(p, q, 0.5, np.full(3, 1e-7), mask, mask, out[:1].copy(), out,
+                          grads[0], grads[1])
+    words = np.zeros(CANDIDATES, dtype=np.int64)
+    recipe = np.full((CANDIDATES, 5), 4, dtype=np.int64)
+    segments = np.empty((2, 5))
+    word = np.empty(2, dtype=np.int64)
+    rs_shortest_paths(p, q, 0.5, words, recipe, np.ones((CANDIDATES, 5)), out, word, segments)
+    rs_interpolate(p, np.zeros((2, 5), dtype=np.int64), segments, np.zeros(2), 0.5, q.copy())
+    point_lengths(out, out, 0.5, np.empty(2))
+    point_config_gradients(p, q[:, :2].copy(), 0.5, grads[0])
+    samples = np.linspace(0.1, 0.9, 5)
+    ends = q[:, :2].copy()
+    segment_distances(p, ends * 0.5, ends, 0.5, samples, out, np.empty((2, 2)), word)
+    free_radius_search(p, ends * 0.5, ends, 0.5, np.inf, 4, samples, out, np.empty((2, 2)),
+                       word, word.copy())

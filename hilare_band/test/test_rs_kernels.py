@@ -11,6 +11,7 @@ domains.
 """
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -289,3 +290,19 @@ def test_band_updates_on_the_kernels_follow_the_numpy_ones(
             want[6].inserted, want[6].deleted, want[6].refused), f"update {k}"
     assert sum(state[-1].inserted for state in fast) > 0
     assert sum(state[-1].deleted for state in fast) > 0
+
+
+def test_warm_up_leaves_every_kernel_compiled() -> None:
+    """After warm_up, no kernel compiles on its first real call: each has one signature
+    (float64/int64/bool C-contiguous writeable arrays, whatever the callers passed)."""
+    rs_kernels.warm_up()
+    kernels: list[Any] = [rs_kernels.rs_distance, rs_kernels.rs_distance_gradients,
+               rs_kernels.rs_shortest_paths, rs_kernels.rs_interpolate, rs_kernels.point_lengths,
+               rs_kernels.point_config_gradients, rs_kernels.segment_distances,
+               rs_kernels.free_radius_search]
+    before = [len(k.signatures) for k in kernels]
+    assert all(count >= 1 for count in before)
+    metric = ReedsSheppMetric.for_profile(load_profile("hilare2"), 0.5)
+    band = _corridor_band(metric, 20, 36, 2.4)
+    _run(band, 3)
+    assert [len(k.signatures) for k in kernels] == before == [1] * len(kernels)
