@@ -817,7 +817,7 @@ def _laws_within_and_load(geometry: Geometry, laws: Sequence[TimeLaw], limits: L
     rely on for speed (not for correctness).
     """
     peaks, bounds = _limit_ratios(geometry, laws, limits, stride)
-    verdicts = (peaks <= bounds * (1 + LIMIT_CHECK_SLACK)).all(axis=0)
+    verdicts = np.asarray((peaks <= bounds * (1 + LIMIT_CHECK_SLACK)).all(axis=0), dtype=bool)
     ratios = peaks / bounds
     np.sqrt(ratios[2:], out=ratios[2:])
     return verdicts.tolist(), ratios.max(axis=0).tolist()
