@@ -40,6 +40,7 @@ from hilare.models.geometry import Pose2D
 from hilare.models.kinematics import KinematicLimits
 from hilare.models.robot import LaserSpec, RobotProfile, load_profile
 from hilare.models.segmentation import segment_scan
+from hilare_band import rs_kernels
 from hilare_band.bubble_band import BubbleBand, BubbleBandParams, BubbleBandStatus
 from hilare_band.elastic_band import InfeasibleBandError
 from hilare_band.execution import (
@@ -225,6 +226,9 @@ class BandModule(GenomModule[BandConfig]):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__("band", **node_kwargs)
+        # compile (6-8 s on a fresh checkout) or load the Reeds-Shepp kernels now, not in the
+        # first band update of a run
+        rs_kernels.warm_up()
         self.robot: RobotProfile = load_profile(self.config.profile)
         self.metric: BubbleMetric = metric_for_profile(
             self.robot, self.config.turning_radius if self.config.metric == "reeds_shepp"
