@@ -377,7 +377,8 @@ def _candidates(
             length = np.full(size, np.inf)
             length[idx] = np.where(ok, total, np.inf)
             if free is not None:
-                values = tuple(_scattered(value, idx, size) for value in values)
+                values = (_scattered(t, idx, size), _scattered(u, idx, size),
+                          _scattered(v, idx, size))
         for h, first in enumerate(starts):
             part = slice(h * quarter, (h + 1) * quarter)
             lengths[first:first + 4] = length[part].reshape(4, n)
