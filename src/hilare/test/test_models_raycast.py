@@ -1,8 +1,13 @@
-"""The ray caster against a shapely reference, and its degenerate cases, without ROS."""
+"""The ray caster against a shapely reference, and its degenerate cases, without ROS.
+
+Each test runs both the compiled caster (:func:`cast`) and its numpy reference
+(:func:`cast_numpy`); ``test_models_range_kernels.py`` compares the two directly.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -10,10 +15,18 @@ import shapely
 from shapely.geometry import LineString, Point
 
 from hilare.models import raycast
-from hilare.models.raycast import RayHits, cast
+from hilare.models.raycast import RayHits, cast, cast_numpy
 from hilare.models.world import SegmentSet
 
 TOL = 1e-9
+Caster = Callable[..., RayHits]
+
+
+@pytest.fixture(params=[cast, cast_numpy], ids=["kernel", "numpy"])
+def caster(request: pytest.FixtureRequest) -> Caster:
+    """Each implementation in turn."""
+    impl: Caster = request.param
+    return impl
 
 
 def reference_distances(
@@ -66,34 +79,34 @@ def check_against_reference(hits: RayHits, origins: np.ndarray, angles: np.ndarr
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_shared_origin_scan_matches_shapely_on_random_worlds(seed: int) -> None:
+def test_shared_origin_scan_matches_shapely_on_random_worlds(seed: int, caster: Caster) -> None:
     rng = np.random.default_rng(seed)
     segs = random_world(rng, 120, size=20.0)
     origin = rng.uniform(-1.0, 1.0, 2)
     angles = np.linspace(-math.pi, math.pi, 361) + rng.uniform(0, 0.01)
-    hits = cast(origin, angles, segs, 6.0)
+    hits = caster(origin, angles, segs, 6.0)
     n_hit = check_against_reference(hits, np.tile(origin, (361, 1)), angles, segs, 6.0)
     assert 50 < n_hit < 361  # a meaningful mix of hits and misses
 
 
-def test_angular_pairing_and_broadcasting_give_the_same_hits(
+def test_numpy_angular_pairing_and_broadcasting_give_the_same_hits(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     rng = np.random.default_rng(7)
     segs = random_world(rng, 200, size=16.0)
     angles = np.linspace(-math.pi / 2, math.pi / 2, 361)
-    paired = cast(np.zeros(2), angles, segs, 8.0)
+    paired = cast_numpy(np.zeros(2), angles, segs, 8.0)
     pairs = raycast._angular_pairs(angles, segs.starts.T, (segs.ends - segs.starts).T, 0.0)
     assert pairs is not None
     monkeypatch.setattr(raycast, "FAN_MAX_FILL", 0.0)  # forces the broadcasting path
-    dense = cast(np.zeros(2), angles, segs, 8.0)
+    dense = cast_numpy(np.zeros(2), angles, segs, 8.0)
     assert np.array_equal(paired.segment, dense.segment)
     assert np.allclose(paired.ranges, dense.ranges, rtol=0.0, atol=1e-12)
     assert np.isfinite(paired.ranges).sum() > 300
 
 
 @pytest.mark.parametrize("seed", [20, 21])
-def test_clustered_origins_like_a_sonar_ring_match_shapely(seed: int) -> None:
+def test_clustered_origins_like_a_sonar_ring_match_shapely(seed: int, caster: Caster) -> None:
     rng = np.random.default_rng(seed)
     segs = random_world(rng, 150, size=16.0)
     centre = rng.uniform(-1.0, 1.0, 2)
@@ -106,30 +119,30 @@ def test_clustered_origins_like_a_sonar_ring_match_shapely(seed: int) -> None:
     pairs = raycast._angular_pairs(angles, (segs.starts - ref_centre).T,
                                    (segs.ends - segs.starts).T, spread)
     assert pairs is not None  # the angular pairing path is the one exercised
-    hits = cast(origins, angles, segs, 4.0)
+    hits = caster(origins, angles, segs, 4.0)
     assert check_against_reference(hits, origins, angles, segs, 4.0) > 60
 
 
 @pytest.mark.parametrize("seed", [10, 11, 12])
-def test_per_ray_origins_match_shapely_on_random_worlds(seed: int) -> None:
+def test_per_ray_origins_match_shapely_on_random_worlds(seed: int, caster: Caster) -> None:
     rng = np.random.default_rng(seed)
     segs = random_world(rng, 80)
     origins = rng.uniform(-3.0, 3.0, (160, 2))
     angles = rng.uniform(-math.pi, math.pi, 160)
-    hits = cast(origins, angles, segs, 4.0)
+    hits = caster(origins, angles, segs, 4.0)
     n_hit = check_against_reference(hits, origins, angles, segs, 4.0)
     assert n_hit > 30
 
 
-def test_shared_and_per_ray_origins_agree_far_from_the_frame_origin() -> None:
+def test_shared_and_per_ray_origins_agree_far_from_the_frame_origin(caster: Caster) -> None:
     rng = np.random.default_rng(5)
     offset = np.array([1500.0, -800.0])
     local = random_world(rng, 60)
     segs = SegmentSet.from_arrays(local.starts + offset, local.ends + offset)
     origin = offset + np.array([0.2, -0.1])
     angles = np.linspace(-math.pi / 2, math.pi / 2, 361)
-    fan = cast(origin, angles, segs, 8.0)
-    dense = cast(np.tile(origin, (361, 1)), angles, segs, 8.0)
+    fan = caster(origin, angles, segs, 8.0)
+    dense = caster(np.tile(origin, (361, 1)), angles, segs, 8.0)
     assert np.array_equal(fan.segment, dense.segment)
     finite = np.isfinite(fan.ranges)
     assert finite.sum() > 100
@@ -142,13 +155,13 @@ def one(starts: list[list[float]], ends: list[list[float]]) -> SegmentSet:
 
 
 @pytest.mark.parametrize("shared", [True, False])
-def test_parallel_and_collinear_rays(shared: bool) -> None:
+def test_parallel_and_collinear_rays(shared: bool, caster: Caster) -> None:
     segs = one([[1.0, 1.0], [2.0, 0.0], [-3.0, 0.0]], [[3.0, 1.0], [4.0, 0.0], [-2.0, 0.0]])
     # ray along +x: parallel to segment 0 (offset 1 m: never hit), collinear with segment 1
     # (nearest end at 2 m, grazing) and segment 2 lies behind it
     angles = np.array([0.0, math.pi])
     origin = np.zeros(2)
-    hits = cast(origin if shared else np.zeros((2, 2)), angles, segs, 10.0)
+    hits = caster(origin if shared else np.zeros((2, 2)), angles, segs, 10.0)
     assert hits.ranges[0] == pytest.approx(2.0, abs=TOL)
     assert hits.segment[0] == 1
     assert hits.incidence[0] == pytest.approx(math.pi / 2)
@@ -160,63 +173,63 @@ def test_parallel_and_collinear_rays(shared: bool) -> None:
 
 
 @pytest.mark.parametrize("shared", [True, False])
-def test_rays_starting_on_a_segment_hit_it_at_zero(shared: bool) -> None:
+def test_rays_starting_on_a_segment_hit_it_at_zero(shared: bool, caster: Caster) -> None:
     segs = one([[0.0, -1.0], [5.0, -1.0]], [[0.0, 1.0], [5.0, 1.0]])
     origin = np.array([0.0, 0.3])  # on segment 0
     angles = np.array([0.0, 1.0, math.pi, math.pi / 2])  # across, oblique, away, along it
     org = origin if shared else np.tile(origin, (4, 1))
-    hits = cast(org, angles, segs, 10.0)
+    hits = caster(org, angles, segs, 10.0)
     assert np.all(hits.ranges == 0.0)
     assert np.all(hits.segment == 0)
     # from an end point, looking away from the segment's line
-    hits = cast(np.array([0.0, 1.0]), np.array([0.0]), segs, 10.0)
+    hits = caster(np.array([0.0, 1.0]), np.array([0.0]), segs, 10.0)
     assert hits.ranges[0] == 0.0 and hits.segment[0] == 0
 
 
-def test_ray_through_a_shared_vertex_hits_it() -> None:
+def test_ray_through_a_shared_vertex_hits_it(caster: Caster) -> None:
     segs = one([[2.0, -1.0], [2.0, 0.0]], [[2.0, 0.0], [2.0, 1.0]])
-    hits = cast(np.zeros(2), np.array([0.0]), segs, 5.0)
+    hits = caster(np.zeros(2), np.array([0.0]), segs, 5.0)
     assert hits.ranges[0] == pytest.approx(2.0, abs=TOL)
     assert hits.segment[0] in (0, 1)
     assert hits.incidence[0] == pytest.approx(0.0, abs=1e-12)
 
 
 @pytest.mark.parametrize("shared", [True, False])
-def test_zero_length_segments_are_ignored(shared: bool) -> None:
+def test_zero_length_segments_are_ignored(shared: bool, caster: Caster) -> None:
     segs = one([[1.0, 0.0], [3.0, -1.0]], [[1.0, 0.0], [3.0, 1.0]])
     org = np.zeros(2) if shared else np.zeros((1, 2))
-    hits = cast(org, np.array([0.0]), segs, 10.0)
+    hits = caster(org, np.array([0.0]), segs, 10.0)
     assert hits.ranges[0] == pytest.approx(3.0)
     assert hits.segment[0] == 1
     only_point = one([[1.0, 0.0]], [[1.0, 0.0]])
-    assert np.isinf(cast(org, np.array([0.0]), only_point, 10.0).ranges[0])
+    assert np.isinf(caster(org, np.array([0.0]), only_point, 10.0).ranges[0])
 
 
-def test_max_range_bounds_hits_and_empty_sets_give_nothing() -> None:
+def test_max_range_bounds_hits_and_empty_sets_give_nothing(caster: Caster) -> None:
     segs = one([[5.0, -1.0]], [[5.0, 1.0]])
     angles = np.array([0.0])
-    assert np.isinf(cast(np.zeros(2), angles, segs, 4.999).ranges[0])
-    assert cast(np.zeros(2), angles, segs, 5.0).ranges[0] == pytest.approx(5.0)
-    assert cast(np.zeros(2), angles, segs, math.inf).ranges[0] == pytest.approx(5.0)
-    hits = cast(np.zeros(2), angles, SegmentSet.empty(), 5.0)
+    assert np.isinf(caster(np.zeros(2), angles, segs, 4.999).ranges[0])
+    assert caster(np.zeros(2), angles, segs, 5.0).ranges[0] == pytest.approx(5.0)
+    assert caster(np.zeros(2), angles, segs, math.inf).ranges[0] == pytest.approx(5.0)
+    hits = caster(np.zeros(2), angles, SegmentSet.empty(), 5.0)
     assert np.isinf(hits.ranges[0]) and hits.segment[0] == -1 and np.isnan(hits.incidence[0])
 
 
-def test_incidence_is_zero_head_on_and_grows_with_obliquity() -> None:
+def test_incidence_is_zero_head_on_and_grows_with_obliquity(caster: Caster) -> None:
     segs = one([[2.0, -10.0]], [[2.0, 10.0]])
     angles = np.radians([0.0, 30.0, -60.0])
-    hits = cast(np.zeros(2), angles, segs, 10.0)
+    hits = caster(np.zeros(2), angles, segs, 10.0)
     assert np.allclose(hits.incidence, np.radians([0.0, 30.0, 60.0]))
     assert np.allclose(hits.ranges, 2.0 / np.cos(angles))
     pts = hits.points()
     assert np.allclose(pts[:, 0], 2.0)
 
 
-def test_bad_inputs_are_refused() -> None:
+def test_bad_inputs_are_refused(caster: Caster) -> None:
     segs = one([[1.0, 0.0]], [[1.0, 1.0]])
     with pytest.raises(ValueError, match="finite"):
-        cast(np.zeros(2), np.array([math.nan]), segs, 1.0)
+        caster(np.zeros(2), np.array([math.nan]), segs, 1.0)
     with pytest.raises(ValueError, match="origins"):
-        cast(np.zeros((3, 2)), np.zeros(2), segs, 1.0)
+        caster(np.zeros((3, 2)), np.zeros(2), segs, 1.0)
     with pytest.raises(ValueError, match="max_range"):
-        cast(np.zeros(2), np.zeros(2), segs, 0.0)
+        caster(np.zeros(2), np.zeros(2), segs, 0.0)

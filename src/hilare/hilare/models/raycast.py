@@ -7,9 +7,12 @@ p + t·d = a + s·e, i.e. with w = a − p and the scalar cross product u × v =
     t = (w × e) / (d × e)        range along the ray, kept if 0 ≤ t ≤ max_range
     s = (w × d) / (d × e)        position along the segment, kept if 0 ≤ s ≤ 1
 
-The caster keeps, per ray, the smallest t. It first drops zero-length segments and those whose
-bounding box misses the bounding box of every ray's reach (origin to origin + max_range·d).
-Then:
+The caster keeps, per ray, the smallest t. :func:`cast` runs a compiled kernel
+(:mod:`hilare.models.range_kernels`: the same per-pair expressions in scalar loops, one call
+instead of ~40 numpy calls); :func:`cast_numpy` is its numpy reference, described here (the
+kernel prunes the same way, and always pairs from 48 rays on). It first drops zero-length
+segments and those whose bounding box misses the bounding box of every ray's reach (origin to
+origin + max_range·d). Then:
 
 * each ray is paired only with the segments whose angular interval, seen from the centre of
   the ray origins and widened by the angle the origins' spread subtends at the segment,
@@ -39,22 +42,30 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import TWO_PI, FloatArray
+from hilare.models.range_kernels import (  # the tolerances are shared with the kernel
+    ANGLE_EPS,
+    COLLINEAR_EPS,
+    EX,
+    EY,
+    PAR_THR,
+    S_EPS,
+    SX,
+    SY,
+    T_EPS,
+    TABLE_COLUMNS,
+    TX,
+    TY,
+    cast_ray_ranges,
+    cast_rays,
+)
 from hilare.models.world import SegmentSet
 
 IntArray = NDArray[np.int64]
 
 PARALLEL_EPS = 1e-10
 """|sin| of the ray-segment angle below which they are treated as parallel."""
-COLLINEAR_EPS = 1e-9
-"""Distance [m] from the ray's line below which a parallel segment is collinear with it."""
-S_EPS = 1e-12
-"""Tolerance on the segment parameter s, so that rays through shared vertices hit."""
-T_EPS = 1e-10
-"""Tolerance [m] behind the origin, so that rays starting on a segment hit it at 0."""
 BLOCK_ELEMENTS = 16384
 """Ray × segment pairs evaluated at once by broadcasting (a block stays in the L2 cache)."""
-ANGLE_EPS = 1e-9
-"""Widening [rad] of a segment's angular interval, so that rays through end points are kept."""
 FAN_MAX_FILL = 0.5
 """The pair list is used unless it holds more than this share of all rays × segments."""
 PAIRING_MIN = 4096
@@ -117,6 +128,82 @@ def cast(
     max_range: float,
 ) -> RayHits:
     """Cast N rays against ``segments``; the first hit of each within ``max_range``.
+
+    Runs the compiled kernel :func:`hilare.models.range_kernels.cast_rays`;
+    :func:`cast_numpy` is its numpy reference.
+
+    Args:
+        origins: (2,) one origin shared by every ray, or (N, 2) one per ray [m].
+        angles: (N,) ray directions in the segments' frame [rad].
+        segments: the obstacles.
+        max_range: farthest range considered [m], > 0 (``math.inf`` allowed).
+
+    Returns:
+        The :class:`RayHits` of the N rays.
+
+    Raises:
+        ValueError: mismatched shapes, non-finite origins or angles, max_range <= 0.
+    """
+    org, ang = _rays(origins, angles, max_range)
+    ranges, seg, incidence, rows = cast_rays(org, ang, _table(segments), float(max_range))
+    return RayHits(ranges, seg, incidence, rows, ang)
+
+
+def cast_ranges(
+    origins: ArrayLike,
+    angles: ArrayLike,
+    segments: SegmentSet,
+    max_range: float,
+) -> FloatArray:
+    """``cast(origins, angles, segments, max_range).ranges``, without the rest of the hits.
+
+    Raises:
+        ValueError: as :func:`cast`.
+    """
+    org, ang = _rays(origins, angles, max_range)
+    return cast_ray_ranges(org, ang, _table(segments), float(max_range))
+
+
+def _rays(origins: ArrayLike, angles: ArrayLike, max_range: float
+          ) -> tuple[FloatArray, FloatArray]:
+    """The origins (K, 2), K = 1 or N, and angles (N,) of :func:`cast`, float64 C-contiguous;
+    shapes and max_range checked (finiteness is, by the kernel)."""
+    ang = np.ascontiguousarray(angles, dtype=np.float64).reshape(-1)
+    n = ang.shape[0]
+    org = np.ascontiguousarray(origins, dtype=np.float64)
+    if org.shape == (2,):
+        org = org.reshape(1, 2)
+    elif org.shape != (n, 2):
+        raise ValueError(f"origins must be (2,) or ({n}, 2) for {n} angles, got {org.shape}")
+    # (non-finite origins or angles are reported first, by the kernel)
+    if not max_range > 0.0 and np.isfinite(org).all() and np.isfinite(ang).all():
+        raise ValueError(f"max_range must be > 0, got {max_range!r}")
+    return org, ang
+
+
+def _table(segments: SegmentSet) -> FloatArray:
+    """The kernel's segment table, cached on frozen sets."""
+    table: FloatArray = segments.cached("raycast_table", lambda: _kernel_table(segments))
+    return table
+
+
+def _kernel_table(segments: SegmentSet) -> FloatArray:
+    """The (M, 7) segment table of :func:`~hilare.models.range_kernels.cast_rays`."""
+    table = np.empty((len(segments), TABLE_COLUMNS))
+    table[:, SX:SY + 1] = segments.starts
+    table[:, TX:TY + 1] = segments.ends
+    np.subtract(segments.ends, segments.starts, out=table[:, EX:EY + 1])
+    table[:, PAR_THR] = PARALLEL_EPS * np.hypot(table[:, EX], table[:, EY])
+    return table
+
+
+def cast_numpy(
+    origins: ArrayLike,
+    angles: ArrayLike,
+    segments: SegmentSet,
+    max_range: float,
+) -> RayHits:
+    """:func:`cast` in numpy, the reference of the compiled kernel (same arguments, results).
 
     Args:
         origins: (2,) one origin shared by every ray, or (N, 2) one per ray [m].

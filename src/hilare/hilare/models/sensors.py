@@ -42,7 +42,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hilare.models.geometry import FloatArray, Pose2D
-from hilare.models.raycast import RayHits, cast
+from hilare.models.range_kernels import noisy_rep117_float32
+from hilare.models.raycast import RayHits, cast, cast_ranges
 from hilare.models.robot import LaserSpec, RobotProfile, SonarModelSpec, SonarSpec
 from hilare.models.world import SegmentSet
 
@@ -55,6 +56,7 @@ MODES = (SIMULT, SELECT)
 
 _MAX_REBOUND_ANGLE = math.radians(89.0)
 """Reflected directions are clipped to this angle from the face normal (tan stays finite)."""
+_NO_NOISE = np.empty(0)
 
 
 def apply_range_limits(ranges: ArrayLike, range_min: float, range_max: float) -> FloatArray:
@@ -73,6 +75,8 @@ class LaserModel:
         self.spec = spec
         self._angles = spec.angles()
         self._angles.setflags(write=False)
+        self._noise_and_limits = (float(spec.sigma), float(spec.range_min),
+                                  float(spec.range_max))
 
     @property
     def angles(self) -> FloatArray:
@@ -102,14 +106,15 @@ class LaserModel:
             first obstacle (``+inf`` when none within ``range_max``; not clipped below
             ``range_min``).
         """
-        true_ranges = self.cast(segments, robot_pose).ranges
-        measured = true_ranges.copy()
+        lp = self.pose_in(robot_pose)
+        true_ranges = cast_ranges(lp.position, self._angles + lp.theta, segments,
+                                  self.spec.range_max)
+        noise = _NO_NOISE
         if rng is not None and self.spec.sigma > 0.0:
             noise = rng.standard_normal(size=(true_ranges.shape[0],))
-            finite = np.isfinite(measured)
-            measured[finite] += self.spec.sigma * noise[finite]
-        ranges = apply_range_limits(measured, self.spec.range_min, self.spec.range_max)
-        return ranges.astype(np.float32), true_ranges
+        # true + σ·noise, then apply_range_limits and float32, in one compiled loop
+        ranges = noisy_rep117_float32(true_ranges, noise, *self._noise_and_limits)
+        return ranges, true_ranges
 
 
 @dataclass(frozen=True, eq=False)
