@@ -57,6 +57,8 @@ from typing import overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hilare.models import segmentation_kernels as _sk
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
@@ -789,6 +791,8 @@ def _validate_sonar(
     if not np.all(np.isfinite(poses)):
         raise ValueError("sensor_poses must all be finite")
     for side, indices in sides.items():
+        if len(indices) == 0 or (min(indices) >= 0 and max(indices) < len(r)):
+            continue  # the common case without a per-index loop
         bad = [i for i in indices if not 0 <= int(i) < len(r)]
         if bad:
             raise ValueError(f"side {side!r}: sensor indices {bad} outside [0, {len(r)})")
@@ -946,13 +950,14 @@ def _rebound_normal(
     return normal
 
 
-def segment_sonar_side(
+def segment_sonar_side_numpy(
     ranges: FloatArray,
     sensor_poses: FloatArray,
     indices: Sequence[int],
     params: SonarSegmentationParams,
 ) -> SideSegment | None:
-    """The segment of one side [K B.2 pseudo-code], or None if the side has none.
+    """The segment of one side [K B.2 pseudo-code], or None if the side has none; the numpy
+    reference of the compiled :func:`segment_sonar_side`.
 
     Steps: echoes of the side; missing-ratio test; gradient filter; ``n_min`` test;
     least-squares line; rebound correction for walls (when suspected: rebound window on the
@@ -1030,4 +1035,63 @@ def segment_sonar_sides(
     """
     params = params or SonarSegmentationParams()
     r, poses = _validate_sonar(ranges, sensor_poses, sides)
-    return {side: segment_sonar_side(r, poses, list(ix), params) for side, ix in sides.items()}
+    r = np.ascontiguousarray(r)
+    poses = np.ascontiguousarray(poses)
+    axes = np.ascontiguousarray(_sensor_axes(poses))  # numpy's cos/sin, as the reference's
+    return {
+        side: segment_sonar_side(r, poses, np.asarray(ix, dtype=np.intp), params, axes)
+        for side, ix in sides.items()
+    }
+
+
+def segment_sonar_side(
+    ranges: FloatArray,
+    sensor_poses: FloatArray,
+    indices: ArrayLike,
+    params: SonarSegmentationParams,
+    axes: FloatArray | None = None,
+) -> SideSegment | None:
+    """:func:`segment_sonar_side_numpy` in two compiled kernels (the same steps, equal to
+    rounding); only the rebound angle is computed here, with numpy's ``arctan``.
+
+    Args:
+        ranges: ``(N,)`` all sonar ranges [m], C-contiguous float64.
+        sensor_poses: ``(N, 3)`` all sensor poses in the robot frame, C-contiguous float64.
+        indices: The side's sensors, in order along the side.
+        params: Tunables.
+        axes: ``(N, 2)`` the sensors' unit axes if already computed.
+    """
+    if axes is None:
+        axes = np.ascontiguousarray(_sensor_axes(sensor_poses))
+    side = np.ascontiguousarray(indices, dtype=np.intp)
+    chosen = np.empty(len(side), dtype=np.intp)
+    out = np.empty(_sk.OUT_SIZE)
+    count = _sk.sonar_side_fit(
+        ranges, sensor_poses, axes, side, params.min_range, params.max_range,
+        params.max_missing_ratio, params.min_points, params.max_gradient, params.assume_walls,
+        params.wall_max_mean_sq_residual, params.rebound_max_axis_mismatch, chosen, out,
+    )
+    if count < 0:
+        return None
+    theta = (
+        _rebound_angle(float(out[_sk.OUT_L1]), float(out[_sk.OUT_L2]))
+        if out[_sk.OUT_CANDIDATE] == 1.0
+        else math.nan
+    )
+    _sk.sonar_side_finish(
+        ranges, sensor_poses, axes, chosen, count, theta, params.rebound_max_axis_mismatch,
+        params.rebound_evidence_ratio, out,
+    )
+    values = out.tolist()
+    return SideSegment(
+        start=out[_sk.OUT_SX : _sk.OUT_SY + 1].copy(),
+        end=out[_sk.OUT_EX : _sk.OUT_EY + 1].copy(),
+        normal=out[_sk.OUT_NX : _sk.OUT_NY + 1].copy(),
+        offset=values[_sk.OUT_OFFSET],
+        sensor_indices=tuple(chosen[:count].tolist()),
+        n_missing=int(values[_sk.OUT_N_MISSING]),
+        mean_sq_residual=values[_sk.OUT_MSE],
+        nearest_range=values[_sk.OUT_NEAREST],
+        rebound_corrected=values[_sk.OUT_CORRECTED] == 1.0,
+        uncorrected_normal=out[_sk.OUT_FNX : _sk.OUT_FNY + 1].copy(),
+    )
