@@ -1,4 +1,5 @@
-"""ROS-free geometry and sensor models shared by the simulator and US_VIR (numpy, shapely).
+"""ROS-free geometry and sensor models shared by the simulator and US_VIR (numpy, shapely,
+numba for the hot loops).
 
 Modules:
     :mod:`~hilare.models.geometry`: :class:`Pose2D`, angle wrapping, point transforms.
@@ -8,7 +9,8 @@ Modules:
         ring) loaded from ``profiles/*.yaml``.
     :mod:`~hilare.models.kinematics`: differential drive with acceleration and speed
         saturation, midpoint integration, odometry with radius and axle errors.
-    :mod:`~hilare.models.raycast`: vectorised ray casting against segment sets.
+    :mod:`~hilare.models.raycast`: ray casting against segment sets (the numpy reference
+        and the compiled path of :mod:`~hilare.models.range_kernels`, numba).
     :mod:`~hilare.models.sensors`: the laser scanner and the sonar ring (cone, specular loss,
         noise, rebound, Select/Simult).
     :mod:`~hilare.models.collision`: footprint at a pose, clearance, collision test.
