@@ -604,7 +604,51 @@ def segment_scan(
     ranges: ArrayLike,
     params: ScanSegmentationParams | None = None,
 ) -> ScanSegmentation:
-    """Segment one range scan into line segments and point obstacles [K §1.7.2].
+    """:func:`segment_scan_numpy` with its loop over runs in one compiled kernel
+    (``segmentation_kernels.segment_valid_beams``): the same steps, the same segments and
+    point obstacles, values equal to rounding (numpy's small dot products go through BLAS,
+    the TLS spread through CPython's own ``math.hypot``). The beam validation, the polar to
+    Cartesian step and the points' mean stay numpy.
+    """
+    params = params or ScanSegmentationParams()
+    a_all, r_all = _validate_scan(angles, ranges)
+    valid = _valid_beams(r_all, params)
+    beam_of = np.flatnonzero(valid)
+    a, r = a_all[valid], r_all[valid]
+    xy = np.column_stack((r * np.cos(a), r * np.sin(a)))
+    shift = xy.mean(axis=0) if len(xy) else np.zeros(2)
+    n = len(xy)
+    seg = np.empty((n, 4))
+    mse = np.empty(n)
+    spans = np.empty((n, 2), dtype=np.intp)
+    point_mask = np.zeros(n, dtype=bool)
+    k = _sk.segment_valid_beams(
+        a, r, xy, shift, params.max_angle_gap, params.max_range_jump, params.range_jump_ratio,
+        params.max_mean_sq_residual, params.max_residual, params.min_points,
+        params.min_length, params.max_corner_snap, seg, mse, spans, point_mask,
+    )
+    seg, spans = seg[:k], spans[:k]
+    distances = np.empty(k)
+    _sk.origin_segment_distances(seg, distances)
+    return ScanSegmentation(
+        segments=seg.reshape(-1, 2, 2),
+        mean_sq_residual=mse[:k].copy(),
+        n_points=spans[:, 1] - spans[:, 0],
+        beam_indices=np.column_stack((beam_of[spans[:, 0]], beam_of[spans[:, 1] - 1])),
+        distances=distances,
+        points=xy[point_mask],
+        point_indices=beam_of[point_mask],
+        n_invalid=int(len(r_all) - len(beam_of)),
+    )
+
+
+def segment_scan_numpy(
+    angles: ArrayLike,
+    ranges: ArrayLike,
+    params: ScanSegmentationParams | None = None,
+) -> ScanSegmentation:
+    """Segment one range scan into line segments and point obstacles [K §1.7.2]; the numpy
+    reference of :func:`segment_scan`.
 
     Args:
         angles: ``(N,)`` beam angles in the sensor frame [rad], strictly monotonic.

@@ -324,3 +324,286 @@ def sonar_side_finish(
     out[OUT_OFFSET] = offset
     out[OUT_CORRECTED] = 1.0 if corrected else 0.0
     out[OUT_NEAREST] = nearest
+
+
+# --------------------------------------------------------------------------------------------
+# Generic (laser) segmentation: segmentation.segment_scan_numpy after the polar-to-xy step
+# --------------------------------------------------------------------------------------------
+
+# columns of a line-fit row
+FIT_CX, FIT_CY, FIT_DX, FIT_DY, FIT_NX, FIT_NY, FIT_MSE = range(7)
+FIT_SIZE = 7
+
+
+@njit(
+    "void(float64[:, ::1], float64[::1], float64[:, ::1], intp, intp, float64[::1])",
+    cache=True,
+    error_model="numpy",
+)
+def _fit_slice(
+    cum: FloatArray, shift: FloatArray, xy: FloatArray, i: int, j: int, fit: FloatArray
+) -> None:
+    """``_PrefixMoments.fit(i, j)``: TLS fit of points i..j−1 from the cumulative moments."""
+    n = j - i
+    sx = cum[0, j] - cum[0, i]
+    sy = cum[1, j] - cum[1, i]
+    sxx = cum[2, j] - cum[2, i]
+    syy = cum[3, j] - cum[3, i]
+    sxy = cum[4, j] - cum[4, i]
+    mx, my = sx / n, sy / n
+    cxx = max(sxx - n * mx * mx, 0.0)
+    cyy = max(syy - n * my * my, 0.0)
+    cxy = sxy - n * mx * my
+    phi = 0.5 * math.atan2(2.0 * cxy, cxx - cyy)
+    half_trace = 0.5 * (cxx + cyy)
+    spread = math.hypot(0.5 * (cxx - cyy), cxy)
+    lam_min = max(half_trace - spread, 0.0)
+    c, s = math.cos(phi), math.sin(phi)
+    fit[FIT_CX] = mx + shift[0]
+    fit[FIT_CY] = my + shift[1]
+    fit[FIT_DX] = c
+    fit[FIT_DY] = s
+    fit[FIT_NX] = -s
+    fit[FIT_NY] = c
+    fit[FIT_MSE] = lam_min / n
+
+
+@njit("float64(float64[:, ::1], intp, float64[::1])", cache=True, error_model="numpy")
+def _line_distance(xy: FloatArray, k: int, fit: FloatArray) -> float:
+    return abs((xy[k, 0] - fit[FIT_CX]) * fit[FIT_NX] + (xy[k, 1] - fit[FIT_CY]) * fit[FIT_NY])
+
+
+@njit(
+    "boolean(float64[:, ::1], float64[::1], float64[:, ::1], intp, intp, float64, float64,"
+    " float64[::1])",
+    cache=True,
+    error_model="numpy",
+)
+def _piece_fits(
+    cum: FloatArray, shift: FloatArray, xy: FloatArray, i: int, j: int, max_mse: float,
+    max_residual: float, fit: FloatArray,
+) -> bool:
+    """``segmentation._piece_fits``: fit into ``fit``; mean squared and largest residual."""
+    _fit_slice(cum, shift, xy, i, j, fit)
+    if fit[FIT_MSE] > max_mse:
+        return False
+    worst = 0.0
+    for k in range(i, j):
+        worst = max(worst, _line_distance(xy, k, fit))
+    return worst <= max_residual
+
+
+@njit("intp(float64[:, ::1], intp, intp)", cache=True, error_model="numpy")
+def _farthest_from_chord(xy: FloatArray, i: int, j: int) -> int:
+    """``segmentation._farthest_from_chord``: the first farthest point of ]i, j−1[."""
+    chx, chy = xy[j - 1, 0] - xy[i, 0], xy[j - 1, 1] - xy[i, 1]
+    use_chord = chx * chx + chy * chy > 0.0
+    best, best_k = -1.0, i + 1
+    for k in range(i + 1, j - 1):
+        rx, ry = xy[k, 0] - xy[i, 0], xy[k, 1] - xy[i, 1]
+        dist = abs(chx * ry - chy * rx) if use_chord else rx * rx + ry * ry
+        if dist > best:
+            best, best_k = dist, k
+    return best_k
+
+
+@njit(
+    "intp(float64[:, ::1], float64[::1], intp, intp, intp, float64)",
+    cache=True,
+    error_model="numpy",
+)
+def _grow_into(
+    xy: FloatArray, fit: FloatArray, start: int, stop: int, step: int, max_residual: float
+) -> int:
+    k = start
+    while k != stop and _line_distance(xy, k, fit) <= max_residual:
+        k += step
+    return k
+
+
+@njit(
+    "intp(float64[:, ::1], intp, intp, intp, float64[::1], float64[::1], intp)",
+    cache=True,
+    error_model="numpy",
+)
+def _move_boundary(
+    xy: FloatArray, i0: int, boundary: int, j1: int, left: FloatArray, right: FloatArray,
+    min_points: int,
+) -> int:
+    while boundary < j1 - min_points and (
+        _line_distance(xy, boundary, left) < _line_distance(xy, boundary, right)
+    ):
+        boundary += 1
+    while boundary - i0 > min_points and (
+        _line_distance(xy, boundary - 1, right) < _line_distance(xy, boundary - 1, left)
+    ):
+        boundary -= 1
+    return boundary
+
+
+@njit(
+    "intp(float64[::1], float64[::1], float64[:, ::1], float64[::1], float64, float64, float64,"
+    " float64, float64, intp, float64, float64, float64[:, ::1], float64[::1], intp[:, ::1],"
+    " boolean[::1])",
+    cache=True,
+    error_model="numpy",
+)
+def segment_valid_beams(
+    angles: FloatArray, ranges: FloatArray, xy: FloatArray, shift: FloatArray,
+    max_angle_gap: float, max_range_jump: float, range_jump_ratio: float,
+    max_mse: float, max_residual: float, min_points: int, min_length: float,
+    max_corner_snap: float, seg_out: FloatArray, mse_out: FloatArray, span_out: IntArray,
+    point_mask: np.ndarray,
+) -> int:
+    """Runs, split, merge, breakpoint refinement, end points and corners of the valid beams
+    (``segment_scan_numpy``'s loop over runs). ``shift`` is the points' mean (numpy's).
+
+    Writes the K accepted segments' end points ``(x0, y0, x1, y1)``, fit quality and beam span
+    (into the valid beams, stop exclusive) into the first K rows of the outputs, marks the
+    beams of rejected pieces in ``point_mask`` (all False on entry) and returns K.
+    """
+    n = xy.shape[0]
+    # _PrefixMoments, centred on the mean; cumsum's sequential order
+    cum = np.zeros((5, n + 1))
+    for k in range(n):
+        x = xy[k, 0] - shift[0]
+        y = xy[k, 1] - shift[1]
+        values = (x, y, x * x, y * y, x * y)
+        for m in range(5):
+            cum[m, k + 1] = values[m] if k == 0 else cum[m, k] + values[m]
+    pi = np.empty(n, dtype=np.intp)  # pieces of the current run: start, stop, fitted, fit
+    pj = np.empty(n, dtype=np.intp)
+    fitted = np.zeros(n, dtype=np.bool_)
+    fits = np.empty((n, FIT_SIZE))
+    ends = np.empty((n, 4))
+    stack = np.empty((n + 1, 2), dtype=np.intp)
+    trial = np.empty(FIT_SIZE)
+    trial_r = np.empty(FIT_SIZE)
+    n_seg = 0
+    run_start = 0
+    for q in range(1, n + 1):
+        if q < n:
+            bound = max_range_jump + range_jump_ratio * min(ranges[q - 1], ranges[q])
+            if not (abs(angles[q] - angles[q - 1]) > max_angle_gap
+                    or abs(ranges[q] - ranges[q - 1]) > bound):
+                continue
+        start, stop = run_start, q
+        run_start = q
+        # split (_split_run)
+        n_pieces = 0
+        depth = 0
+        stack[0, 0], stack[0, 1] = start, stop
+        depth = 1
+        while depth > 0:
+            depth -= 1
+            i, j = stack[depth, 0], stack[depth, 1]
+            if j - i < min_points:
+                pi[n_pieces], pj[n_pieces], fitted[n_pieces] = i, j, False
+                n_pieces += 1
+                continue
+            if _piece_fits(cum, shift, xy, i, j, max_mse, max_residual, fits[n_pieces]):
+                pi[n_pieces], pj[n_pieces], fitted[n_pieces] = i, j, True
+                n_pieces += 1
+                continue
+            k = _farthest_from_chord(xy, i, j)
+            stack[depth, 0], stack[depth, 1] = k, j
+            stack[depth + 1, 0], stack[depth + 1, 1] = i, k
+            depth += 2
+        # merge (_merge_pieces)
+        n_merged = 0
+        for p in range(n_pieces):
+            if n_merged > 0 and fitted[p] and fitted[n_merged - 1]:
+                i0 = pi[n_merged - 1]
+                if _piece_fits(cum, shift, xy, i0, pj[p], max_mse, max_residual, trial):
+                    pj[n_merged - 1] = pj[p]
+                    fits[n_merged - 1, :] = trial
+                    continue
+            pi[n_merged], pj[n_merged], fitted[n_merged] = pi[p], pj[p], fitted[p]
+            if fitted[p]:
+                fits[n_merged, :] = fits[p]
+            n_merged += 1
+        # refine breakpoints (_refine_breakpoints)
+        for p in range(n_merged - 1):
+            i0, j0, has_left = pi[p], pj[p], fitted[p]
+            i1, j1, has_right = pi[p + 1], pj[p + 1], fitted[p + 1]
+            if j0 != i1 or (not has_left and not has_right):
+                continue
+            left_wins = (not has_right) or (has_left and j0 - i0 >= j1 - i1)
+            if left_wins:
+                boundary = _grow_into(xy, fits[p], j0, j1, 1, max_residual)
+            else:
+                boundary = _grow_into(xy, fits[p + 1], i1 - 1, i0 - 1, -1, max_residual) + 1
+            keep_left = has_left and boundary - i0 >= min_points
+            keep_right = has_right and j1 - boundary >= min_points
+            if keep_left and keep_right:
+                boundary = _move_boundary(xy, i0, boundary, j1, fits[p], fits[p + 1],
+                                          min_points)
+            if boundary == j0:
+                continue
+            ok = True
+            if keep_left:
+                ok = _piece_fits(cum, shift, xy, i0, boundary, max_mse, max_residual, trial)
+            if keep_right:
+                ok_r = _piece_fits(cum, shift, xy, boundary, j1, max_mse, max_residual, trial_r)
+                ok = ok and ok_r
+            if ok:
+                pj[p] = boundary
+                fitted[p] = keep_left
+                if keep_left:
+                    fits[p, :] = trial
+                pi[p + 1] = boundary
+                fitted[p + 1] = keep_right
+                if keep_right:
+                    fits[p + 1, :] = trial_r
+        # end points and corners (_piece_endpoints)
+        for p in range(n_merged):
+            if not fitted[p] or pj[p] <= pi[p]:
+                continue
+            f = fits[p]
+            for slot, k in ((0, pi[p]), (2, pj[p] - 1)):
+                along = (xy[k, 0] - f[FIT_CX]) * f[FIT_DX] + (xy[k, 1] - f[FIT_CY]) * f[FIT_DY]
+                ends[p, slot] = f[FIT_CX] + along * f[FIT_DX]
+                ends[p, slot + 1] = f[FIT_CY] + along * f[FIT_DY]
+        prev = -1  # the previous non-empty piece (empty ones are dropped by the reference)
+        for p in range(n_merged):
+            if pj[p] <= pi[p]:
+                continue
+            if prev >= 0 and fitted[prev] and fitted[p] and pj[prev] == pi[p]:
+                a, b = fits[prev], fits[p]
+                den = a[FIT_DX] * b[FIT_DY] - a[FIT_DY] * b[FIT_DX]
+                if not abs(den) < 1e-9:
+                    wx, wy = b[FIT_CX] - a[FIT_CX], b[FIT_CY] - a[FIT_CY]
+                    s = (wx * b[FIT_DY] - wy * b[FIT_DX]) / den
+                    cx, cy = a[FIT_CX] + s * a[FIT_DX], a[FIT_CY] + s * a[FIT_DY]
+                    reach = math.hypot(ends[p, 0] - ends[prev, 2],
+                                       ends[p, 1] - ends[prev, 3]) + max_corner_snap
+                    if (math.hypot(cx - ends[prev, 2], cy - ends[prev, 3]) <= reach
+                            and math.hypot(cx - ends[p, 0], cy - ends[p, 1]) <= reach):
+                        ends[prev, 2], ends[prev, 3] = cx, cy
+                        ends[p, 0], ends[p, 1] = cx, cy
+            prev = p
+        for p in range(n_merged):
+            i, j = pi[p], pj[p]
+            if j <= i:
+                continue
+            if fitted[p] and math.hypot(ends[p, 2] - ends[p, 0],
+                                        ends[p, 3] - ends[p, 1]) >= min_length:
+                seg_out[n_seg, :] = ends[p]
+                mse_out[n_seg] = fits[p, FIT_MSE]
+                span_out[n_seg, 0], span_out[n_seg, 1] = i, j
+                n_seg += 1
+            else:
+                point_mask[i:j] = True
+    return n_seg
+
+
+@njit("void(float64[:, ::1], float64[::1])", cache=True, error_model="numpy")
+def origin_segment_distances(seg: FloatArray, out: FloatArray) -> None:
+    """``segmentation._point_segment_distance`` from the origin to segments (x0, y0, x1, y1)."""
+    for k in range(seg.shape[0]):
+        ax, ay = seg[k, 0], seg[k, 1]
+        abx, aby = seg[k, 2] - ax, seg[k, 3] - ay
+        length_sq = abx * abx + aby * aby
+        t = ((0.0 - ax) * abx + (0.0 - ay) * aby) / (length_sq if length_sq > 0.0 else 1.0)
+        t = min(max(t, 0.0), 1.0)
+        out[k] = math.hypot(ax + t * abx - 0.0, ay + t * aby - 0.0)
