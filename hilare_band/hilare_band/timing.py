@@ -796,6 +796,11 @@ def _profile_peaks(coefficients: FloatArray, durations: FloatArray, width: int, 
 LIMIT_CHECK_SLACK = 1e-6
 """Relative slack of the limit checks of the φ_m search."""
 
+BRAKING_SCREEN_MARGIN = 1.01
+"""The speed change a piece is refused for before the search, relative to what a_max allows
+over its length bound: above the checks' slack and what the acceleration of a smooth law can
+exceed its sampled peak by."""
+
 
 def _laws_within(geometry: Geometry, laws: Sequence[TimeLaw], limits: LimitsLike,
                  slack: float = LIMIT_CHECK_SLACK, stride: int = 1) -> FloatArray:
@@ -1029,8 +1034,9 @@ def parameterize(
 
 
 def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: LimitsLike,
-                  opts: TimingOptions) -> TimedPiece:
-    """:func:`parameterize` once its arguments are checked."""
+                  opts: TimingOptions, screen_braking: bool = True) -> TimedPiece:
+    """:func:`parameterize` once its arguments are checked (``screen_braking`` False: no
+    refusal before the search, for the tests of that screen)."""
     if geometry.direction == 0:
         if v_start > 0.0 or v_end > 0.0:
             raise InfeasibleTimingError("a turn on the spot starts and ends at rest")
@@ -1047,6 +1053,18 @@ def _parameterize(geometry: Geometry, v_start: float, v_end: float, limits: Limi
     if not caps:
         raise InfeasibleTimingError("the piece neither moves nor turns")
     phi_cap = min(caps)
+    if screen_braking:
+        # a necessary condition, before any law is built: the linear speed goes from v_start
+        # to v_end within the piece's length, at most max |dP/dt| (t runs over [0, 1]), at
+        # |a| <= a_max: |v_end² - v_start²| <= 2 a_max L. The margin covers the search's
+        # slack and the acceleration between its samples; a refusal here is one the search
+        # would make after trying its whole scan (bench_band: 4 ms of a 0.25 ms piece)
+        needed = abs(v_end * v_end - v_start * v_start) / (2.0 * limits.a_max)
+        length_bound = geometry.linear_rate_bound()
+        if needed > BRAKING_SCREEN_MARGIN * length_bound:
+            raise InfeasibleTimingError(
+                f"from {v_start:.3g} to {v_end:.3g} m/s takes {needed:.3g} m at a_max, the "
+                f"piece is at most {length_bound:.3g} m long")
     floor = max(phi_i, phi_f)
     if floor > phi_cap * (1 + 1e-9):
         raise InfeasibleTimingError(

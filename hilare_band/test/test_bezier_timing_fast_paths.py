@@ -633,3 +633,29 @@ def test_a_remembered_timing_is_the_computed_one() -> None:
         assert (parameterize(geometry, 0.0, 0.0, slow, options).duration
                 > parameterize(geometry, 0.0, 0.0, HILARE2, options).duration)
     assert raised > 0
+
+
+@pytest.mark.parametrize("law", [TimingLaw.SPLINE3, TimingLaw.POLYNOMIAL])
+def test_the_braking_screen_refuses_only_what_the_search_refuses(law: TimingLaw) -> None:
+    """Pieces too short to go from v0 to rest at a_max are refused before any law is built
+    (a necessary condition on the length bound max |dP/dt|); the search without the screen
+    refuses each of them too, and pieces the screen lets through are answered as before."""
+    from hilare_band.timing import _parameterize as parameterize_once
+
+    options = TimingOptions(law=law)
+    rng = np.random.default_rng(7)
+    screened = passed = 0
+    for curve in random_curves(11, 120):
+        geometry = CurveGeometry(curve)
+        for v0 in rng.uniform(0.0, 0.4, 3).tolist():
+            try:
+                parameterize_once(geometry, v0, 0.0, HILARE2, options)
+            except InfeasibleTimingError as refusal:
+                if "at a_max, the piece is at most" in str(refusal):
+                    screened += 1
+                    with pytest.raises(InfeasibleTimingError):
+                        parameterize_once(geometry, v0, 0.0, HILARE2, options,
+                                          screen_braking=False)
+                    continue
+            passed += 1
+    assert screened > 0 and passed > 0, (screened, passed)
