@@ -91,12 +91,12 @@ def _reversed(geometry: Geometry) -> Geometry:
 def _startable(geometry: Geometry, v: float, limits: LimitsLike,
                options: Optional[TimingOptions]) -> bool:
     """The geometry can be entered at ``v`` and left at some speed."""
-    if max_end_speed(geometry, v, limits, options) > 0.0:
-        return True
+    # leaving at rest first: one timing, where the largest exit speed takes a search of
+    # about twenty (entry_cap's bisection asks this nine times per piece)
     try:
         parameterize(geometry, v, 0.0, limits, options)
     except InfeasibleTimingError:
-        return False
+        return max_end_speed(geometry, v, limits, options) > 0.0
     return True
 
 
