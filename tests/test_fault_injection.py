@@ -158,7 +158,7 @@ def test_a_short_sensor_gap_brakes_the_robot_and_the_goto_carries_on(
     # braking began within 0.5 s and went on at the deceleration limit until the scans came
     slowest = min(abs(t.v) for t in during)
     assert slowest <= speed - A_MAX * (resumed - dropped - 0.5) + 0.05, (speed, slowest)
-    assert avoid.sensor_waits == 1 and truth[-1].collisions == 0
+    assert avoid.driver.sensor_waits == 1 and truth[-1].collisions == 0
     # the goal is the control point's, 0.3 m ahead of the axle; it went on after the gap
     assert truth[-1].x - during[-1].x > 0.3 and abs(truth[-1].x + 0.3 - 2.5) < 0.1
 

@@ -388,7 +388,7 @@ def test_a_short_laser_gap_brakes_the_robot_and_the_wall_follow_carries_on() -> 
         assert reply.report.name == "OK", reply.report
         gap = [abs(t.v) for t in samples if dropped <= _stamp(t) <= dropped + 0.75]
         assert min(gap) < gap[0] - 0.3 * 0.15, gap  # braked for over 0.15 s at a_max
-        assert runtime.modules["sbc"].sensor_waits == 1
+        assert runtime.modules["sbc"].driver.sensor_waits == 1
         assert samples[-1].collisions == 0
     finally:
         runtime.close()

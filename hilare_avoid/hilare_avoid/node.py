@@ -172,7 +172,6 @@ class AvoidModule(GenomModule[AvoidConfig]):
         self.params = self._params_from_config()
         self.rejected_measures = 0
         self.braked_at_once = 0
-        self.sensor_waits = 0  # motions that braked to wait for late sensor measures
         """Commands corrected on new laser segments between cycles (:meth:`_check_at_once`)."""
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
@@ -476,16 +475,11 @@ class AvoidModule(GenomModule[AvoidConfig]):
             if age > self.config.sensor_timeout:
                 return robot, None, self._end(act, ReportCatalog.STALE_POSTER.with_message(
                     f"{why} (max {self.config.sensor_timeout} s): robot stopped"))
-            if getattr(act.data, "late_since", None) is None:
-                act.data.late_since = act.now
-                self.sensor_waits += 1
-                self.get_logger().warning(
-                    f"{why} (brake at {self.config.sensor_brake_age} s, end at "
-                    f"{self.config.sensor_timeout} s): braking until fresh measures come")
-            self._send_ref(0.0, 0.0)  # Loco brakes at its deceleration limit
-            loco_failed = self._drive(act)
+            loco_failed = self.driver.wait_for_sensors(
+                act, f"{why} (brake at {self.config.sensor_brake_age} s, end at "
+                     f"{self.config.sensor_timeout} s)")
             return robot, None, None if loco_failed is None else self._end(act, loco_failed)
-        act.data.late_since = None
+        self.driver.sensors_back(act)
         if not self.config.enabled:
             obstacles = ObstacleSet.empty()
         loco_failed = self._drive(act)

@@ -236,7 +236,6 @@ class BandModule(GenomModule[BandConfig]):
         self.gains = parse_gains(self.config.tracking_gains)
         self.band: Optional[BubbleBand] = None
         self.rejected_measures = 0
-        self.sensor_waits = 0  # runs that braked to wait for late sensor measures
         self.position: PosterReader[RobotPosition] = self.add_reader(
             "/loco/position", RobotPosition, on_update=self._recent_positions_append)
         self.recent_positions: deque[RobotPosition] = deque(maxlen=POSITIONS_KEPT)
@@ -521,15 +520,16 @@ class BandModule(GenomModule[BandConfig]):
         if robot is None:
             return self._end(act, ReportCatalog.STALE_POSTER.with_message(
                 f"/loco/position older than {self.config.position_timeout} s: robot stopped"))
-        stale = self._stale_sensor(act.now)
+        late = self._stale_sensor(act.now, self.config.sensor_brake_age)
+        stale = None if late is None else self._stale_sensor(act.now)
         if stale is not None:
             return self._end(act, ReportCatalog.STALE_POSTER.with_message(
                 f"{stale}: robot stopped"))
         pose = Pose2D(robot.x, robot.y, robot.theta)
         self._account(act, pose)
-        if self._stale_sensor(act.now, self.config.sensor_brake_age) is not None:
+        if late is not None:
             return self._wait_for_sensors(act, band)
-        if getattr(act.data, "late_since", None) is not None:
+        if self.driver.waiting_for_sensors(act):
             if abs(robot.v) >= 1e-2 or abs(robot.w) >= 1e-2:
                 return self._wait_for_sensors(act, band)  # the fresh plan starts from rest
             self._restart_from(act, band, pose)
@@ -572,23 +572,17 @@ class BandModule(GenomModule[BandConfig]):
 
     def _wait_for_sensors(self, act: Activity, band: BubbleBand) -> ActivityState:
         """Late measures: brake at Loco's limits; the band and its execution wait."""
-        if getattr(act.data, "late_since", None) is None:
-            act.data.late_since = act.now
-            self.sensor_waits += 1
-            self.get_logger().warning(
-                f"sensor measures older than {self.config.sensor_brake_age} s: braking until "
-                f"fresh ones come (the run ends at {self.config.sensor_timeout} s)")
-        self.driver.command(0.0, 0.0)
-        loco_failed = self.driver.drive(act)
+        loco_failed = self.driver.wait_for_sensors(
+            act, f"sensor measures older than {self.config.sensor_brake_age} s (the run ends "
+                 f"at {self.config.sensor_timeout} s)")
         if loco_failed is not None:
             return self._end(act, loco_failed)
         return self._progress(act, band, S.EXEC)
 
-    @staticmethod
-    def _restart_from(act: Activity, band: BubbleBand, pose: Pose2D) -> None:
+    def _restart_from(self, act: Activity, band: BubbleBand, pose: Pose2D) -> None:
         """After a wait at rest: the execution starts again from rest where the robot is
         (the committed curves were timed for a robot that did not stop)."""
-        act.data.late_since = None
+        self.driver.sensors_back(act)
         command: CommandStage = act.data.command
         command.pose = np.array([pose.x, pose.y, pose.theta])
         band.set_start(command.pose)

@@ -436,7 +436,6 @@ class SbcModule(GenomModule[SbcConfig]):
         self.tunables = self._declare_tunables()
         self.add_on_set_parameters_callback(self._on_set_tunables)
         self.rejected_measures = 0
-        self.sensor_waits = 0  # actions that braked to wait for late sensor measures
         self.sensors_late = False  # set by observe()
         self.position: PosterReader[RobotPosition] = self.add_reader("/loco/position",
                                                                      RobotPosition)
@@ -623,7 +622,7 @@ class SbcModule(GenomModule[SbcConfig]):
             if self.sensors_late:
                 return self._wait_for_sensors(act)
             return self._cut_short(act, failure or ReportCatalog.STALE_POSTER)
-        act.data.late_since = None
+        self.driver.sensors_back(act)
         loco_failed = self._drive(act)
         if loco_failed is not None:
             return self._cut_short(act, loco_failed)
@@ -675,14 +674,9 @@ class SbcModule(GenomModule[SbcConfig]):
 
     def _wait_for_sensors(self, act: Activity) -> ActivityState:
         """Late measures: brake at Loco's limits, keep the action where it is."""
-        if getattr(act.data, "late_since", None) is None:
-            act.data.late_since = act.now
-            self.sensor_waits += 1
-            self.get_logger().warning(
-                f"sensor measures older than {self.config.sensor_brake_age} s: braking until "
-                f"fresh ones come (the action ends at {self.config.sensor_timeout} s)")
-        self._send_ref(0.0, 0.0)
-        loco_failed = self._drive(act)
+        loco_failed = self.driver.wait_for_sensors(
+            act, f"sensor measures older than {self.config.sensor_brake_age} s (the action ends "
+                 f"at {self.config.sensor_timeout} s)")
         if loco_failed is not None:
             return self._cut_short(act, loco_failed)
         return S.EXEC

@@ -40,6 +40,8 @@ class LocoDriver:
         """Node time [s] of the last write."""
         self.commanding = False
         """The last write was a speed command (not a pose set-point)."""
+        self.sensor_waits = 0
+        """Motions that braked to wait for late sensor measures (:meth:`wait_for_sensors`)."""
 
     @property
     def topic(self) -> str:
@@ -64,6 +66,27 @@ class LocoDriver:
         node_time = Time(nanoseconds=round(node.now_seconds() * 1e9),
                          clock_type=node.get_clock().clock_type)
         self.poster.write(msg, stamp=node_time)
+
+    def wait_for_sensors(self, act: Activity, why: str) -> Optional[Report]:
+        """Late sensor measures: a zero command (Loco brakes at its limits) while the
+        caller's motion waits, Loco kept tracking; Loco's failure report, if any. The first
+        call of a wait counts it and logs ``why``."""
+        if getattr(act.data, "late_since", None) is None:
+            act.data.late_since = act.now
+            self.sensor_waits += 1
+            self.module.get_logger().warning(f"{why}: braking until fresh measures come")
+        self.command(0.0, 0.0)
+        return self.drive(act)
+
+    @staticmethod
+    def waiting_for_sensors(act: Activity) -> bool:
+        """True while ``act`` waits for fresh sensor measures (see :meth:`sensors_back`)."""
+        return getattr(act.data, "late_since", None) is not None
+
+    @staticmethod
+    def sensors_back(act: Activity) -> None:
+        """Fresh measures again: the wait of ``act`` is over."""
+        act.data.late_since = None
 
     def drive(self, act: Activity) -> Optional[Report]:
         """Have Loco track the poster (once per activity); Loco's failure report, if any."""

@@ -203,20 +203,8 @@ def cast_numpy(
     segments: SegmentSet,
     max_range: float,
 ) -> RayHits:
-    """:func:`cast` in numpy, the reference of the compiled kernel (same arguments, results).
-
-    Args:
-        origins: (2,) one origin shared by every ray, or (N, 2) one per ray [m].
-        angles: (N,) ray directions in the segments' frame [rad].
-        segments: the obstacles.
-        max_range: farthest range considered [m], > 0 (``math.inf`` allowed).
-
-    Returns:
-        The :class:`RayHits` of the N rays.
-
-    Raises:
-        ValueError: mismatched shapes, non-finite origins or angles, max_range <= 0.
-    """
+    """:func:`cast` in numpy, the reference of the compiled kernel: the same arguments,
+    results and errors."""
     ang = np.asarray(angles, dtype=np.float64).reshape(-1)
     n = ang.shape[0]
     org = np.asarray(origins, dtype=np.float64)
